@@ -1,0 +1,1 @@
+"""Behaviours: one module per way of working, and the always-on safety filter."""

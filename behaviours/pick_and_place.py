@@ -1,0 +1,91 @@
+"""The robot's own task: a pick-and-place cycle through waypoints above the table."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from behaviours.command import TaskCommand
+
+FloatArray = np.ndarray
+
+#: The tool pointing straight down (z along -z of W, x along -x of W: the pose at the home q0).
+TOOL_DOWN = np.diag([-1.0, 1.0, -1.0])
+
+
+@dataclass(frozen=True, kw_only=True)
+class Waypoint:
+    name: str
+    position_m: tuple[float, float, float]  # [m] tool position in W
+    dwell_s: float = 0.0  # [s] time to stay once reached (a grasp, a release)
+
+
+class Phase(enum.Enum):
+    MOVING = "moving"
+    DWELLING = "dwelling"
+
+
+class PickAndPlace:
+    """Moves the tool through the waypoints in order, round and round.
+
+    The tool velocity is a proportional law saturated at the cruise speed,
+    v = e min(k, speed / |e|) with k = speed / slow_radius, so the tool cruises at `speed` and
+    slows down within `slow_radius` of a waypoint; the orientation is held by w = k_R log(R_d R^T).
+    One cycle is counted each time the last waypoint's dwell ends.
+    """
+
+    def __init__(
+        self,
+        *,
+        waypoints: tuple[Waypoint, ...],
+        speed_m_s: float = 0.3,  # [m/s] cruise speed of the tool
+        slow_radius_m: float = 0.08,  # [m] where the tool starts slowing down
+        tolerance_m: float = 0.005,  # [m] a waypoint counts as reached within this
+        orientation_gain: float = 2.0,  # [1/s]
+        orientation: FloatArray = TOOL_DOWN,
+    ) -> None:
+        if not waypoints:
+            raise ValueError("a pick-and-place task needs at least one waypoint")
+        self.waypoints = waypoints
+        self.speed_m_s = speed_m_s
+        self.gain = speed_m_s / slow_radius_m  # [1/s]
+        self.tolerance_m = tolerance_m
+        self.orientation_gain = orientation_gain
+        self.orientation = np.array(orientation, dtype=float)
+        self.index = 0
+        self.phase = Phase.MOVING
+        self.cycles = 0
+        self._dwell_until = 0.0
+        self.events: list[str] = []  # what happened since the caller last emptied it
+
+    @property
+    def goal(self) -> Waypoint:
+        return self.waypoints[self.index]
+
+    def error(self, tool_pose: FloatArray) -> FloatArray:
+        """[m] from the tool to the current goal, in W."""
+        error: FloatArray = np.asarray(self.goal.position_m) - tool_pose[:3, 3]
+        return error
+
+    def update(self, t: float, tool_pose: FloatArray) -> TaskCommand:
+        e = self.error(tool_pose)
+        distance = float(np.linalg.norm(e))
+        if self.phase is Phase.MOVING and distance < self.tolerance_m:
+            self.phase = Phase.DWELLING
+            self._dwell_until = t + self.goal.dwell_s
+            self.events.append(f"reached {self.goal.name}")
+        if self.phase is Phase.DWELLING and t >= self._dwell_until:
+            self.index = (self.index + 1) % len(self.waypoints)
+            self.phase = Phase.MOVING
+            if self.index == 0:
+                self.cycles += 1
+                self.events.append(f"cycle {self.cycles} done")
+            e = self.error(tool_pose)
+            distance = float(np.linalg.norm(e))
+        gain = min(self.gain, self.speed_m_s / distance) if distance > 0 else self.gain
+        linear = e * gain
+        angular = self.orientation_gain * pin.log3(self.orientation @ tool_pose[:3, :3].T)
+        return TaskCommand(tool_twist=np.concatenate([linear, angular]))

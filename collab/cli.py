@@ -1,0 +1,120 @@
+"""The `collab` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from collab.config import load_session_config, scenario_names
+from perception.errors import CollabError
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
+def _add_run(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    run = subparsers.add_parser(
+        "run",
+        help="run a session in the simulated cell",
+        description=(
+            "Run a session: the simulated cell (arm, and later the person, the depth camera and "
+            "speech) under the mode machine, logged to Rerun. With no SCENARIO the default runs."
+        ),
+    )
+    run.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO",
+        help=f"a shipped scenario ({', '.join(scenario_names())}) or the path of a .toml file",
+    )
+    run.add_argument(
+        "--duration",
+        type=_positive_float,
+        metavar="S",
+        help="simulated seconds (overrides the scenario)",
+    )
+    run.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
+    run.add_argument(
+        "--save", type=Path, metavar="FILE.rrd", help="write the Rerun recording to this file"
+    )
+    run.add_argument("--spawn", action="store_true", help="open the Rerun viewer and stream to it")
+    run.add_argument(
+        "--summary", type=Path, metavar="FILE.json", help="write the run's summary as JSON"
+    )
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(handler=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from collab.progress import ProgressBar
+    from collab.session import Logger, build_simulated_session
+
+    config = load_session_config(args.scenario).with_overrides(
+        duration_s=args.duration, seed=args.seed
+    )
+    logger: Logger | None = None
+    if args.save is not None or args.spawn:
+        from collab.viz import RerunLogger
+
+        if args.save is not None and args.save.parent and not args.save.parent.exists():
+            raise CollabError(f"--save {args.save}: folder {args.save.parent} does not exist")
+        logger = RerunLogger(
+            config=config.viz,
+            control_period_s=config.period_s,
+            save=args.save,
+            spawn=args.spawn,
+            recording_name=config.name,
+        )
+    session = build_simulated_session(config, logger=logger)
+    progress = None if args.quiet else ProgressBar(f"{config.name} {config.duration_s:g} s")
+    summary = session.run(progress=progress)
+    data = summary.to_json_dict()
+    if args.summary is not None:
+        args.summary.write_text(json.dumps(data, indent=2) + "\n")
+    modes = " -> ".join(f"{m['mode']}@{m['t']:.2f}s" for m in data["modes"])
+    print(
+        f"{config.name}: {data['sim_time_s']:.1f} s simulated in {data['wall_time_s']:.1f} s "
+        f"(real-time factor {data['real_time_factor']:.1f}), {data['ticks']} ticks, "
+        f"{data['task_cycles']} task cycles; modes: {modes}"
+    )
+    if args.save is not None:
+        print(f"recording: {args.save} (open it with: rerun {args.save})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="collab",
+        description="Safe human-robot collaboration: run, evaluate and review sessions.",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    _add_run(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code: int = args.handler(args)
+    except CollabError as exc:
+        print(f"collab: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("collab: interrupted", file=sys.stderr)
+        return 130
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,244 @@
+"""Session configuration: frozen dataclasses loaded from a scenario TOML file.
+
+A scenario file is one session config. Every section and key is optional and falls back to the
+defaults below; an unknown key or a value of the wrong kind is an error that names the file, the
+key and what would be valid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from perception.errors import CollabError
+
+# --- sections -----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotConfig:
+    model: str = "lwr4"  # a shipped model's name, or the path of a body description (.toml)
+    q0_deg: tuple[float, ...] = (0.0, -30.0, 0.0, 80.0, 0.0, -70.0, 0.0)  # [deg] start, at rest
+
+
+@dataclass(frozen=True, kw_only=True)
+class WaypointConfig:
+    name: str
+    position_m: tuple[float, ...]  # [m] tool position in W (robot base, z up)
+    dwell_s: float = 0.0  # [s]
+
+    def __post_init__(self) -> None:
+        _check(len(self.position_m) == 3, f"waypoint {self.name}: position_m needs 3 numbers [m]")
+        _check(self.dwell_s >= 0, f"waypoint {self.name}: dwell_s must be >= 0 [s]")
+
+
+def _default_waypoints() -> tuple[WaypointConfig, ...]:
+    return (
+        WaypointConfig(name="above_pick", position_m=(0.5, -0.35, 0.35)),
+        WaypointConfig(name="pick", position_m=(0.5, -0.35, 0.15), dwell_s=0.4),
+        WaypointConfig(name="above_pick", position_m=(0.5, -0.35, 0.35)),
+        WaypointConfig(name="above_place", position_m=(0.5, 0.35, 0.35)),
+        WaypointConfig(name="place", position_m=(0.5, 0.35, 0.15), dwell_s=0.4),
+        WaypointConfig(name="above_place", position_m=(0.5, 0.35, 0.35)),
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TaskConfig:
+    kind: str = "pick_and_place"
+    speed_m_s: float = 0.3  # [m/s] cruise speed of the tool
+    slow_radius_m: float = 0.08  # [m] the tool slows down within this of a waypoint
+    tolerance_m: float = 0.005  # [m] a waypoint counts as reached within this
+    posture_deg: tuple[float, ...] | None = None  # [deg] null-space posture; None: robot.q0_deg
+    waypoints: tuple[WaypointConfig, ...] = field(default_factory=_default_waypoints)
+
+    def __post_init__(self) -> None:
+        _check(self.kind == "pick_and_place", f"task kind {self.kind!r}: valid: 'pick_and_place'")
+        _check(0 < self.speed_m_s <= 1.0, "task speed_m_s must be in (0, 1] [m/s]")
+        _check(self.slow_radius_m > 0, "task slow_radius_m must be > 0 [m]")
+        _check(self.tolerance_m > 0, "task tolerance_m must be > 0 [m]")
+        _check(len(self.waypoints) > 0, "task needs at least one waypoint")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    mass_error: float = 0.05  # [-] true link masses drawn within +-mass_error of the nominal
+    viscous_friction_nm_s_rad: tuple[float, ...] = (1.0, 1.0, 0.6, 0.6, 0.3, 0.2, 0.2)
+    coulomb_friction_nm: tuple[float, ...] = (1.5, 1.5, 1.0, 1.0, 0.5, 0.3, 0.3)
+    stiffness_1_s2: float = 2500.0  # [1/s^2] joint controller K_p (50 rad/s)
+    damping_1_s: float = 100.0  # [1/s] joint controller K_d (critical)
+
+    def __post_init__(self) -> None:
+        _check(0 <= self.mass_error < 0.5, "sim mass_error must be in [0, 0.5)")
+        _check(self.stiffness_1_s2 > 0 and self.damping_1_s > 0, "sim gains must be > 0")
+
+
+@dataclass(frozen=True, kw_only=True)
+class VizConfig:
+    scene_rate_hz: float = 30.0  # [Hz] 3D scene (robot, control points, targets)
+    plot_rate_hz: float = 100.0  # [Hz] joint plots
+
+    def __post_init__(self) -> None:
+        _check(self.scene_rate_hz > 0 and self.plot_rate_hz > 0, "viz rates must be > 0 [Hz]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScriptedEvent:
+    """An event fired at a given time, as if a person or a sensor had raised it."""
+
+    t_s: float  # [s]
+    event: str
+    source: str = "script"
+
+    def __post_init__(self) -> None:
+        _check(self.t_s >= 0, f"event {self.event}: t_s must be >= 0 [s]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SessionConfig:
+    name: str = "default"
+    description: str = ""
+    duration_s: float = 20.0  # [s] simulated time
+    seed: int = 0
+    control_rate_hz: float = 1000.0  # [Hz] the LWR's FRI rate
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    viz: VizConfig = field(default_factory=VizConfig)
+    events: tuple[ScriptedEvent, ...] = ()
+
+    def __post_init__(self) -> None:
+        _check(
+            math.isfinite(self.duration_s) and 0 < self.duration_s <= 24 * 3600,
+            "duration_s must be in (0, 86400] [s]",
+        )
+        _check(100 <= self.control_rate_hz <= 10_000, "control_rate_hz must be in [100, 10000]")
+        _check(len(self.robot.q0_deg) == 7, "robot q0_deg needs 7 angles [deg]")
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+    def with_overrides(
+        self, *, duration_s: float | None = None, seed: int | None = None
+    ) -> SessionConfig:
+        changes: dict[str, Any] = {}
+        if duration_s is not None:
+            changes["duration_s"] = duration_s
+        if seed is not None:
+            changes["seed"] = seed
+        try:
+            return dataclasses.replace(self, **changes)
+        except ValueError as exc:
+            raise CollabError(str(exc)) from exc
+
+
+# --- loading ------------------------------------------------------------------------------------
+
+
+def _check(condition: bool, message: str) -> None:
+    if not condition:
+        raise ValueError(message)
+
+
+def scenario_names() -> list[str]:
+    """Names of the scenarios shipped with collab."""
+    folder = resources.files("collab.scenarios")
+    return sorted(
+        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
+    )
+
+
+def scenario_path(name_or_path: str | None) -> Path:
+    """The file of a shipped scenario's name, or the given path; None means the default."""
+    if name_or_path is None:
+        name_or_path = "default"
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.exists():
+        if not candidate.is_file():
+            raise CollabError(f"scenario file {candidate} does not exist")
+        return candidate
+    shipped = resources.files("collab.scenarios") / f"{name_or_path}.toml"
+    if not shipped.is_file():
+        raise CollabError(
+            f"no scenario named {name_or_path!r}; shipped: {', '.join(scenario_names())} "
+            "(or give the path of a .toml file)"
+        )
+    return Path(str(shipped))
+
+
+def load_session_config(name_or_path: str | None = None) -> SessionConfig:
+    """Load a scenario by shipped name or path."""
+    path = scenario_path(name_or_path)
+    try:
+        with path.open("rb") as f:
+            data = tomllib.load(f)
+    except OSError as exc:
+        raise CollabError(f"cannot read scenario {path}: {exc.strerror}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise CollabError(f"{path}: not valid TOML ({exc})") from exc
+    return from_mapping(SessionConfig, data, where=str(path))
+
+
+T = typing.TypeVar("T")
+
+
+def from_mapping(cls: type[T], data: Any, *, where: str) -> T:
+    """Build a config dataclass from parsed TOML, checking every key and value."""
+    if not isinstance(data, dict):
+        raise CollabError(f"{where}: expected a table, got {type(data).__name__}")
+    assert dataclasses.is_dataclass(cls)
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise CollabError(f"{where}: unknown key(s) {unknown}; valid keys: {names}")
+    values = {
+        key: _convert(hints[key], value, where=f"{where}: {key}") for key, value in data.items()
+    }
+    try:
+        return cls(**values)
+    except (ValueError, TypeError) as exc:
+        raise CollabError(f"{where}: {exc}") from exc
+
+
+def _convert(hint: Any, value: Any, *, where: str) -> Any:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        inner = [a for a in args if a is not type(None)]
+        return _convert(inner[0], value, where=where)
+    if dataclasses.is_dataclass(hint):
+        return from_mapping(hint, value, where=where)  # type: ignore[arg-type]
+    if origin is tuple:
+        if not isinstance(value, list):
+            raise CollabError(f"{where}: expected a list, got {value!r}")
+        return tuple(_convert(args[0], v, where=f"{where}[{i}]") for i, v in enumerate(value))
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise CollabError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if hint is float:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            raise CollabError(f"{where}: expected a finite number, got {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise CollabError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise CollabError(f"{where}: expected a string, got {value!r}")
+        return value
+    raise CollabError(f"{where}: unsupported config type {hint!r}")

@@ -1,0 +1,181 @@
+"""The mode machine: six ways of being, a transition table as data, guards as pure functions.
+
+Safety first: a fault or an accidental contact leaves any mode, and `stopped` and `fault` are only
+left by an explicit `resume`. Every transition is kept with its cause (event, source, time) and
+the values its guard read.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from transitions import EventData, Machine
+
+from behaviours.percepts import Percepts
+
+
+class Mode(enum.Enum):
+    COEXISTENCE = "coexistence"
+    CONTACTLESS = "contactless"
+    PHYSICAL = "physical"
+    REFLEX = "reflex"
+    STOPPED = "stopped"
+    FAULT = "fault"
+
+
+@dataclass(frozen=True, kw_only=True)
+class GuardResult:
+    passed: bool
+    read: Mapping[str, Any] = field(default_factory=dict)  # the percept values the guard read
+
+
+Guard = Callable[[Percepts | None], GuardResult]
+
+
+def sensors_ok(percepts: Percepts | None) -> GuardResult:
+    """Resume from a fault only with a fresh robot state."""
+    fresh = percepts is not None
+    return GuardResult(passed=fresh, read={"robot_state": fresh})
+
+
+GUARDS: dict[str, Guard] = {"sensors_ok": sensors_ok}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Transition:
+    event: str
+    sources: tuple[Mode, ...]
+    dest: Mode
+    guard: str | None = None  # a key of GUARDS
+
+
+_ACTIVE = (Mode.COEXISTENCE, Mode.CONTACTLESS, Mode.PHYSICAL)
+_COLLABORATING = (Mode.CONTACTLESS, Mode.PHYSICAL)
+
+#: The whole behaviour of the machine. Order matters only where one event has several rows.
+TRANSITIONS: tuple[Transition, ...] = (
+    Transition(
+        event="sensor_fault", sources=tuple(m for m in Mode if m is not Mode.FAULT), dest=Mode.FAULT
+    ),
+    Transition(event="contact_accidental", sources=_ACTIVE, dest=Mode.REFLEX),
+    Transition(event="reflex_done", sources=(Mode.REFLEX,), dest=Mode.STOPPED),
+    Transition(event="stop", sources=_ACTIVE, dest=Mode.STOPPED),
+    Transition(event="resume", sources=(Mode.STOPPED,), dest=Mode.COEXISTENCE),
+    Transition(event="resume", sources=(Mode.FAULT,), dest=Mode.COEXISTENCE, guard="sensors_ok"),
+    Transition(event="start_collaboration", sources=(Mode.COEXISTENCE,), dest=Mode.CONTACTLESS),
+    Transition(event="stop_collaboration", sources=_COLLABORATING, dest=Mode.COEXISTENCE),
+    Transition(event="contact_intentional", sources=(Mode.CONTACTLESS,), dest=Mode.PHYSICAL),
+    Transition(event="contact_released", sources=(Mode.PHYSICAL,), dest=Mode.CONTACTLESS),
+    Transition(event="human_lost", sources=_COLLABORATING, dest=Mode.COEXISTENCE),
+)
+
+EVENTS: tuple[str, ...] = tuple(dict.fromkeys(t.event for t in TRANSITIONS))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Event:
+    """Something that may change the mode: who raised it, when, with what."""
+
+    name: str
+    source: str  # "gesture", "voice", "contact", "perception", "fault", "script", ...
+    t: float  # [s]
+    data: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModeChange:
+    t: float  # [s]
+    previous: Mode
+    mode: Mode
+    event: str
+    source: str
+    guard_read: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def cause(self) -> str:
+        return f"{self.event} ({self.source})"
+
+
+class ModeMachine:
+    """`transitions.Machine(queued=True)` over the table; `fire()` returns the change it made."""
+
+    def __init__(self, *, initial: Mode = Mode.COEXISTENCE) -> None:
+        self.state: Mode = initial
+        self._changes: list[ModeChange] = []
+        self._guard_read: dict[str, Any] = {}
+        self._machine = Machine(
+            model=self,
+            states=Mode,
+            transitions=[self._row(t) for t in TRANSITIONS],
+            initial=initial,
+            queued=True,
+            auto_transitions=False,
+            ignore_invalid_triggers=True,
+            send_event=True,
+            after_state_change=self._record,
+        )
+
+    @property
+    def mode(self) -> Mode:
+        return self.state
+
+    def _row(self, transition: Transition) -> dict[str, Any]:
+        row: dict[str, Any] = {
+            "trigger": transition.event,
+            "source": list(transition.sources),
+            "dest": transition.dest,
+        }
+        if transition.guard is not None:
+            guard = GUARDS[transition.guard]
+
+            def condition(event: EventData, guard: Guard = guard) -> bool:
+                result = guard(event.kwargs.get("percepts"))
+                self._guard_read = dict(result.read)
+                return result.passed
+
+            row["conditions"] = [condition]
+        return row
+
+    def _record(self, event_data: EventData) -> None:
+        event: Event = event_data.kwargs["event"]
+        transition = event_data.transition
+        assert transition is not None and transition.dest is not None
+        self._changes.append(
+            ModeChange(
+                t=event.t,
+                previous=Mode[transition.source],
+                mode=Mode[transition.dest],
+                event=event.name,
+                source=event.source,
+                guard_read=self._guard_read,
+            )
+        )
+
+    def fire(self, event: Event, percepts: Percepts | None = None) -> ModeChange | None:
+        """Offer an event to the machine; returns the transition it caused, if any."""
+        if event.name not in EVENTS:
+            raise ValueError(f"unknown event {event.name!r}; events: {', '.join(EVENTS)}")
+        before = len(self._changes)
+        self._guard_read = {}
+        self.trigger(event.name, event=event, percepts=percepts)  # type: ignore[attr-defined]
+        return self._changes[-1] if len(self._changes) > before else None
+
+    @property
+    def changes(self) -> tuple[ModeChange, ...]:
+        return tuple(self._changes)
+
+
+def mermaid_diagram() -> str:
+    """The machine as a Mermaid state diagram, generated from TRANSITIONS."""
+    lines = ["stateDiagram-v2", f"    [*] --> {Mode.COEXISTENCE.value}"]
+    for t in TRANSITIONS:
+        label = t.event if t.guard is None else f"{t.event} [{t.guard}]"
+        lines.extend(f"    {source.value} --> {t.dest.value}: {label}" for source in t.sources)
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(mermaid_diagram(), end="")

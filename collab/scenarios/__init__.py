@@ -1,0 +1,1 @@
+"""Scenarios shipped with collab (TOML files; `collab run NAME`)."""

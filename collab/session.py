@@ -1,0 +1,275 @@
+"""The session loop: observe -> perceive -> decide the mode -> behave -> filter -> command -> log.
+
+The only place that knows the rates. One tick is one control cycle (1 kHz by default).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from behaviours.avoidance import SafetyFilter
+from behaviours.behaviour import Behaviour, Hold
+from behaviours.coexistence import Coexistence
+from behaviours.command import JointReference, TaskCommand
+from behaviours.percepts import Percepts
+from behaviours.pick_and_place import PickAndPlace, Waypoint
+from collab.config import SessionConfig
+from collab.modes import Event, Mode, ModeChange, ModeMachine
+from collab.sim.cell import SimulatedCell, build_cell
+from collab.sources import Observation, Sink, Source
+from perception.errors import CollabError
+from perception.models import MODELS_DIR
+from perception.robot import RobotModel
+
+FloatArray = np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class TickRecord:
+    """What one tick did, handed to the logger (which decides what to keep at its rates)."""
+
+    tick: int
+    t: float  # [s]
+    observation: Observation
+    reference: JointReference
+    target_velocity: FloatArray  # [rad/s] what the safety filter asked Ruckig for
+    command: TaskCommand
+    mode: Mode
+
+
+class Logger(Protocol):
+    def begin(self, session: Session) -> None: ...
+
+    def log_tick(self, record: TickRecord) -> None: ...
+
+    def log_change(self, change: ModeChange, tick: int) -> None: ...
+
+    def log_text(self, t: float, tick: int, text: str) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class NullLogger:
+    """Logs nothing (benchmarks, tests of the loop itself)."""
+
+    def begin(self, session: Session) -> None:
+        pass
+
+    def log_tick(self, record: TickRecord) -> None:
+        pass
+
+    def log_change(self, change: ModeChange, tick: int) -> None:
+        pass
+
+    def log_text(self, t: float, tick: int, text: str) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+@dataclass(kw_only=True)
+class Summary:
+    scenario: str
+    seed: int
+    sim_time_s: float
+    wall_time_s: float
+    real_time_factor: float
+    ticks: int
+    modes: list[dict[str, Any]] = field(default_factory=list)
+    task_cycles: int = 0
+    max_tracking_error_rad: float = 0.0
+    jerk_limiter_failures: int = 0
+    end_stop_hits: int = 0
+
+    def to_json_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+ProgressCallback = Callable[[float], None]
+
+
+class Session:
+    """One run of the mode machine over a source and a sink."""
+
+    def __init__(
+        self,
+        *,
+        config: SessionConfig,
+        robot: RobotModel,
+        source: Source,
+        sink: Sink,
+        safety: SafetyFilter,
+        behaviours: Mapping[Mode, Behaviour],
+        task: PickAndPlace,
+        logger: Logger,
+        cell: SimulatedCell | None = None,
+    ) -> None:
+        missing = [m.value for m in Mode if m not in behaviours]
+        if missing:
+            raise CollabError(f"no behaviour for mode(s) {missing}")
+        self.config = config
+        self.robot = robot
+        self.source = source
+        self.sink = sink
+        self.safety = safety
+        self.behaviours = behaviours
+        self.task = task
+        self.logger = logger
+        self.cell = cell
+        self.machine = ModeMachine()
+        self._pending_events = sorted(config.events, key=lambda e: e.t_s)
+
+    def run(self, progress: ProgressCallback | None = None) -> Summary:
+        config = self.config
+        period = config.period_s
+        n_ticks = round(config.duration_s / period)
+        progress_every = max(1, n_ticks // 200)
+        modes: list[dict[str, Any]] = [
+            {"mode": self.machine.mode.value, "t": 0.0, "cause": "start"}
+        ]
+        self.logger.begin(self)
+        behaviour = self.behaviours[self.machine.mode]
+        initialised = False
+        wall_start = time.perf_counter()
+        ticks_done = 0
+        try:
+            for tick in range(n_ticks):
+                t = tick * period
+                observation = self.source.read(tick, t)
+                reference = self.safety.reference
+                percepts = Percepts(
+                    t=t,
+                    joints=observation.joints,
+                    reference=reference,
+                    tool_pose=self.robot.tool_pose(reference.q),
+                )
+                if not initialised:
+                    behaviour.initialise(percepts)
+                    initialised = True
+                for event in self._due_events(t):
+                    change = self.machine.fire(event, percepts)
+                    if change is not None:
+                        modes.append(
+                            {"mode": change.mode.value, "t": change.t, "cause": change.cause}
+                        )
+                        self.logger.log_change(change, tick)
+                        behaviour.terminate()
+                        behaviour = self.behaviours[change.mode]
+                        behaviour.initialise(percepts)
+                command = behaviour.update(percepts)
+                for text in self.task.events:
+                    self.logger.log_text(t, tick, f"task: {text}")
+                self.task.events.clear()
+                new_reference = self.safety.update(command)
+                self.sink.command(new_reference)
+                self.logger.log_tick(
+                    TickRecord(
+                        tick=tick,
+                        t=t,
+                        observation=observation,
+                        reference=new_reference,
+                        target_velocity=self.safety.last_target_velocity,
+                        command=command,
+                        mode=self.machine.mode,
+                    )
+                )
+                ticks_done = tick + 1
+                if progress is not None and tick % progress_every == 0:
+                    progress(tick / n_ticks)
+        finally:
+            self.logger.close()
+        wall = time.perf_counter() - wall_start
+        if progress is not None:
+            progress(1.0)
+        sim_time = ticks_done * period
+        return Summary(
+            scenario=config.name,
+            seed=config.seed,
+            sim_time_s=sim_time,
+            wall_time_s=wall,
+            real_time_factor=sim_time / wall if wall > 0 else math.inf,
+            ticks=ticks_done,
+            modes=modes,
+            task_cycles=self.task.cycles,
+            max_tracking_error_rad=self.cell.max_tracking_error_rad if self.cell else 0.0,
+            jerk_limiter_failures=self.safety.limiter.failures,
+            end_stop_hits=self.cell.arm.end_stop_hits if self.cell else 0,
+        )
+
+    def _due_events(self, t: float) -> list[Event]:
+        due = []
+        while self._pending_events and self._pending_events[0].t_s <= t + 1e-9:
+            scripted = self._pending_events.pop(0)
+            due.append(Event(name=scripted.event, source=scripted.source, t=t))
+        return due
+
+
+def load_robot(model: str) -> RobotModel:
+    """A shipped robot by name (`lwr4`) or a body description file."""
+    shipped = MODELS_DIR / f"{model}.toml"
+    if shipped.is_file():
+        return RobotModel.load(shipped)
+    path = Path(model)
+    if path.is_file():
+        return RobotModel.load(path)
+    shipped_names = sorted(p.stem for p in MODELS_DIR.glob("*.toml"))
+    raise CollabError(
+        f"robot model {model!r} is neither a shipped model ({', '.join(shipped_names)}) "
+        "nor a body description file (.toml)"
+    )
+
+
+def build_simulated_session(config: SessionConfig, *, logger: Logger | None = None) -> Session:
+    """The default: the simulated cell as source and sink."""
+    rng = np.random.default_rng(config.seed)
+    robot = load_robot(config.robot.model)
+    q0 = np.radians(np.array(config.robot.q0_deg))
+    if np.any(q0 < robot.q_min) or np.any(q0 > robot.q_max):
+        raise CollabError(
+            f"robot q0_deg {list(config.robot.q0_deg)} is outside the joint limits "
+            f"{np.degrees(robot.q_min).round(1).tolist()} .. "
+            f"{np.degrees(robot.q_max).round(1).tolist()} deg"
+        )
+    cell = build_cell(config, nominal=robot, q0=q0, rng=rng)
+    task = PickAndPlace(
+        waypoints=tuple(
+            Waypoint(
+                name=w.name,
+                position_m=(w.position_m[0], w.position_m[1], w.position_m[2]),
+                dwell_s=w.dwell_s,
+            )
+            for w in config.task.waypoints
+        ),
+        speed_m_s=config.task.speed_m_s,
+        slow_radius_m=config.task.slow_radius_m,
+        tolerance_m=config.task.tolerance_m,
+    )
+    posture_deg = config.task.posture_deg or config.robot.q0_deg
+    behaviours: dict[Mode, Behaviour] = {
+        Mode.COEXISTENCE: Coexistence(task=task, posture=np.radians(np.array(posture_deg))),
+        Mode.CONTACTLESS: Hold("contactless"),
+        Mode.PHYSICAL: Hold("physical"),
+        Mode.REFLEX: Hold("reflex"),
+        Mode.STOPPED: Hold("stopped"),
+        Mode.FAULT: Hold("fault"),
+    }
+    safety = SafetyFilter(robot=robot, q0=q0, period_s=config.period_s)
+    return Session(
+        config=config,
+        robot=robot,
+        source=cell,
+        sink=cell,
+        safety=safety,
+        behaviours=behaviours,
+        task=task,
+        logger=logger or NullLogger(),
+        cell=cell,
+    )

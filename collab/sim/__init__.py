@@ -1,0 +1,1 @@
+"""The simulated cell: the arm's true dynamics and its joint controller."""

@@ -1,0 +1,91 @@
+"""The simulated arm: torque-controlled, with "true" dynamics that differ from the nominal model."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.robot import RobotModel
+
+FloatArray = np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class Friction:
+    """Joint friction of the true arm: tau_f = -(F_v dq + F_c tanh(dq / smoothing))."""
+
+    viscous_nm_s_rad: tuple[float, ...]  # [Nm s/rad] per joint
+    coulomb_nm: tuple[float, ...]  # [Nm] per joint
+    smoothing_rad_s: float = 0.02  # [rad/s] tanh width that smooths Coulomb's sign change
+
+    def torque(self, dq: FloatArray) -> FloatArray:
+        viscous = np.asarray(self.viscous_nm_s_rad) * dq
+        coulomb = np.asarray(self.coulomb_nm) * np.tanh(dq / self.smoothing_rad_s)
+        return np.asarray(-(viscous + coulomb))
+
+
+@dataclass(frozen=True, kw_only=True)
+class PointForce:
+    """An external force applied at a point of a link."""
+
+    link: str
+    point_link_m: tuple[float, float, float]  # [m] in the link frame
+    force_world_n: tuple[float, float, float]  # [N] in W
+
+
+class SimulatedArm:
+    """Integrates M(q) ddq + C dq + g = tau_m + tau_f + J^T F_ext at a fixed step.
+
+    Semi-implicit Euler: dq first, then q with the new dq (stable for these stiff, damped joints at
+    1 kHz). Motor torques saturate at the torque limits; a joint that reaches its position limit
+    stops there, as at a mechanical end stop, and the stop is counted.
+    """
+
+    def __init__(
+        self,
+        *,
+        model: RobotModel,  # the true dynamics
+        friction: Friction,
+        q0: FloatArray,  # [rad]
+        period_s: float,  # [s] integration step
+    ) -> None:
+        self.model = model
+        self.friction = friction
+        self.period_s = period_s
+        self._q = np.array(q0, dtype=float)
+        self._dq = np.zeros(model.nq)
+        self.tau_motor = np.zeros(model.nq)  # [Nm] last applied (saturated) motor torque
+        self.tau_external = np.zeros(model.nq)  # [Nm] last J^T F_ext
+        self.end_stop_hits = 0
+
+    @property
+    def q(self) -> FloatArray:
+        view = self._q.view()
+        view.setflags(write=False)
+        return view
+
+    @property
+    def dq(self) -> FloatArray:
+        view = self._dq.view()
+        view.setflags(write=False)
+        return view
+
+    def step(self, tau_motor: FloatArray, external: Sequence[PointForce] = ()) -> None:
+        model = self.model
+        self.tau_motor = np.clip(tau_motor, -model.tau_max, model.tau_max)
+        tau_ext = np.zeros(model.nq)
+        for force in external:
+            J = model.point_jacobian(self._q, force.link, np.asarray(force.point_link_m))
+            tau_ext += J.T @ np.asarray(force.force_world_n)
+        self.tau_external = tau_ext
+        tau = self.tau_motor + self.friction.torque(self._dq) + tau_ext
+        ddq = model.forward_dynamics(self._q, self._dq, tau)
+        self._dq += ddq * self.period_s
+        self._q += self._dq * self.period_s
+        below, above = self._q < model.q_min, self._q > model.q_max
+        if np.any(below | above):
+            self.end_stop_hits += 1
+            self._q = np.clip(self._q, model.q_min, model.q_max)
+            self._dq[below | above] = 0.0

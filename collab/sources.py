@@ -1,0 +1,30 @@
+"""Where observations come from and where commands go: the boundary to simulation or hardware.
+
+Perception and control only ever see an `Observation` and hand a `JointReference` to a sink; they
+cannot tell the simulated cell from a replay or a real robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from behaviours.command import JointReference
+from perception.robot import JointState
+
+
+@dataclass(frozen=True, kw_only=True)
+class Observation:
+    """What the sensors gave at one control tick (slower streams are None between frames)."""
+
+    t: float  # [s]
+    tick: int
+    joints: JointState
+
+
+class Source(Protocol):
+    def read(self, tick: int, t: float) -> Observation: ...
+
+
+class Sink(Protocol):
+    def command(self, reference: JointReference) -> None: ...

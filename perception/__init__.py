@@ -1,0 +1,1 @@
+"""Perception: the robot's model of itself, depth space, skeletons and gestures, contact."""

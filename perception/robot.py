@@ -1,0 +1,358 @@
+"""The robot's model of its own body: kinematics, dynamics, control points and collision capsules.
+
+Perception reads it to render the robot's own depth image and to run the contact residual,
+behaviours for Jacobians, the simulator for dynamics. Everything is in the world frame W, whose
+origin is the robot base, z up; Jacobians are "local world aligned": the linear rows are the
+velocity of the point in W, the angular rows the angular velocity in W.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from perception.errors import CollabError
+from perception.models import LWR4
+
+FloatArray = np.ndarray
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True, kw_only=True)
+class ControlPoint:
+    """A point on a link where distances to obstacles are evaluated."""
+
+    name: str
+    link: str
+    offset_m: tuple[float, float, float]  # [m] in the link frame
+    radius_m: float  # [m] of the robot's body around the point
+
+
+@dataclass(frozen=True, kw_only=True)
+class Capsule:
+    """A collision capsule: the segment a-b (link frame) swept by a ball of radius radius_m."""
+
+    name: str
+    link: str
+    a_m: tuple[float, float, float]  # [m]
+    b_m: tuple[float, float, float]  # [m]
+    radius_m: float  # [m]
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointState:
+    """What the robot measures of itself at one instant."""
+
+    q: FloatArray  # [rad] joint positions
+    dq: FloatArray  # [rad/s] joint velocities
+    tau: FloatArray  # [Nm] motor torques (commanded, as the LWR's FRI reports them)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CapsulesWorld:
+    """The collision capsules at one configuration, as arrays (one row per capsule)."""
+
+    a: FloatArray  # [m] (n, 3) first end of each segment in W
+    b: FloatArray  # [m] (n, 3) second end
+    radius: FloatArray  # [m] (n,)
+
+
+def _readonly(values: Any) -> FloatArray:
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+def _vec3(value: Any, where: str) -> tuple[float, float, float]:
+    if not (isinstance(value, list) and len(value) == 3):
+        raise CollabError(f"{where}: expected a list of 3 numbers [m], got {value!r}")
+    try:
+        x, y, z = (float(v) for v in value)
+    except (TypeError, ValueError) as exc:
+        raise CollabError(f"{where}: expected a list of 3 numbers [m], got {value!r}") from exc
+    return (x, y, z)
+
+
+def _floats(value: Any, n: int, where: str) -> FloatArray:
+    if not (isinstance(value, list) and len(value) == n):
+        raise CollabError(f"{where}: expected a list of {n} numbers, got {value!r}")
+    try:
+        array = np.array([float(v) for v in value])
+    except (TypeError, ValueError) as exc:
+        raise CollabError(f"{where}: expected a list of {n} numbers, got {value!r}") from exc
+    if not np.all(np.isfinite(array)) or np.any(array < 0):
+        raise CollabError(f"{where}: expected non-negative finite numbers, got {value!r}")
+    return array
+
+
+class RobotModel:
+    """A serial arm loaded from a URDF and its body description (a TOML file beside it).
+
+    The body file names the URDF, the tool frame, acceleration and jerk limits, the reflected
+    rotor inertias, the control points and the collision capsules (see models/lwr4.toml). The
+    public arrays are read-only; the pinocchio workspace is private, so results are copies.
+    """
+
+    def __init__(self, *, urdf: Path, body: Path) -> None:
+        self.urdf_path = Path(urdf)
+        self.body_path = Path(body)
+        try:
+            urdf_text = self.urdf_path.read_text()
+        except OSError as exc:
+            raise CollabError(f"cannot read robot URDF {self.urdf_path}: {exc.strerror}") from exc
+        try:
+            self._model: pin.Model = pin.buildModelFromXML(urdf_text)
+        except (RuntimeError, ValueError) as exc:
+            raise CollabError(f"{self.urdf_path}: not a valid URDF ({exc})") from exc
+        body_data = _read_toml(self.body_path)
+        self.nq: int = int(self._model.nq)
+        self.joint_names: tuple[str, ...] = tuple(self._model.names[1:])
+        self._parse_body(body_data)
+        self._data = self._model.createData()
+
+    @classmethod
+    def load(cls, body: Path | str) -> RobotModel:
+        """Load from a body description whose `urdf` key names the URDF (relative to it)."""
+        body = Path(body)
+        data = _read_toml(body)
+        urdf = data.get("urdf")
+        if not isinstance(urdf, str):
+            raise CollabError(f'{body}: needs a key urdf = "<file>.urdf" naming the robot\'s URDF')
+        return cls(urdf=body.parent / urdf, body=body)
+
+    @classmethod
+    def default(cls) -> RobotModel:
+        """The shipped KUKA LWR IV-like arm."""
+        return cls.load(LWR4)
+
+    # --- construction -------------------------------------------------------------------------
+
+    def _parse_body(self, data: dict[str, Any]) -> None:
+        where = str(self.body_path)
+        known = {"urdf", "tool_frame", "limits", "dynamics", "control_points", "capsules"}
+        unknown = set(data) - known
+        if unknown:
+            raise CollabError(f"{where}: unknown keys {sorted(unknown)}; valid: {sorted(known)}")
+        model = self._model
+        self.q_min = _readonly(model.lowerPositionLimit)
+        self.q_max = _readonly(model.upperPositionLimit)
+        self.dq_max = _readonly(model.velocityLimit)
+        self.tau_max = _readonly(model.effortLimit)
+        limits = data.get("limits", {})
+        self.ddq_max = _readonly(
+            _floats(
+                limits.get("acceleration_rad_s2"), self.nq, f"{where} [limits] acceleration_rad_s2"
+            )
+        )
+        self.dddq_max = _readonly(
+            _floats(limits.get("jerk_rad_s3"), self.nq, f"{where} [limits] jerk_rad_s3")
+        )
+        if np.any(self.ddq_max <= 0) or np.any(self.dddq_max <= 0):
+            raise CollabError(f"{where}: acceleration and jerk limits must be positive")
+        dynamics = data.get("dynamics", {})
+        if "armature_kg_m2" in dynamics:
+            model.armature = _floats(
+                dynamics["armature_kg_m2"], self.nq, f"{where} [dynamics] armature_kg_m2"
+            )
+
+        tool = data.get("tool_frame")
+        if not isinstance(tool, str) or not model.existFrame(tool):
+            raise CollabError(
+                f"{where}: tool_frame {tool!r} is not a frame of {self.urdf_path.name}; "
+                f"frames: {[f.name for f in model.frames]}"
+            )
+        self.tool_frame = tool
+        self._tool_id = model.getFrameId(tool)
+
+        self.control_points = tuple(
+            ControlPoint(
+                name=str(entry.get("name")),
+                link=self._link_name(entry.get("link"), f"{where} control point {i}"),
+                offset_m=_vec3(entry.get("offset_m"), f"{where} control point {i} offset_m"),
+                radius_m=float(entry.get("radius_m", 0.0)),
+            )
+            for i, entry in enumerate(data.get("control_points", []))
+        )
+        if not self.control_points:
+            raise CollabError(f"{where}: needs at least one [[control_points]] entry")
+        self.capsules = tuple(
+            Capsule(
+                name=str(entry.get("name")),
+                link=self._link_name(entry.get("link"), f"{where} capsule {i}"),
+                a_m=_vec3(entry.get("a_m"), f"{where} capsule {i} a_m"),
+                b_m=_vec3(entry.get("b_m"), f"{where} capsule {i} b_m"),
+                radius_m=float(entry.get("radius_m", 0.0)),
+            )
+            for i, entry in enumerate(data.get("capsules", []))
+        )
+        items: tuple[ControlPoint | Capsule, ...] = (*self.control_points, *self.capsules)
+        for item in items:
+            if not item.radius_m > 0:
+                raise CollabError(f"{where}: {item.name}: radius_m must be > 0 [m]")
+
+        # Control points become operational frames, so pinocchio gives their Jacobians directly.
+        self._cp_ids: list[int] = []
+        for cp in self.control_points:
+            link_id = model.getFrameId(cp.link)
+            link = model.frames[link_id]
+            placement = link.placement * pin.SE3(np.eye(3), np.array(cp.offset_m))
+            frame = pin.Frame(
+                f"cp_{cp.name}", link.parentJoint, link_id, placement, pin.FrameType.OP_FRAME
+            )
+            self._cp_ids.append(model.addFrame(frame))
+        self.control_point_radius = _readonly([cp.radius_m for cp in self.control_points])
+
+        # Capsule ends in the frame of the joint that moves them, for one matrix product a link.
+        self._capsule_joint = [
+            int(model.frames[model.getFrameId(c.link)].parentJoint) for c in self.capsules
+        ]
+        ends = []
+        for capsule in self.capsules:
+            placement = model.frames[model.getFrameId(capsule.link)].placement
+            ends.append(
+                [placement.act(np.array(capsule.a_m)), placement.act(np.array(capsule.b_m))]
+            )
+        self._capsule_ends_joint = np.array(ends).reshape(len(self.capsules), 2, 3)
+        self.capsule_radius = _readonly([c.radius_m for c in self.capsules])
+
+    def _link_name(self, name: Any, where: str) -> str:
+        if not isinstance(name, str) or not self._model.existFrame(name):
+            links = [f.name for f in self._model.frames if f.type == pin.FrameType.BODY]
+            raise CollabError(f"{where}: link {name!r} is not in the URDF; links: {links}")
+        return name
+
+    def with_dynamics(
+        self,
+        *,
+        mass_scale: Sequence[float],
+        armature_scale: float = 1.0,
+    ) -> RobotModel:
+        """A copy whose link masses (and inertias with them) are scaled link by link.
+
+        The simulator's "true" arm is made this way, so the nominal model faces real model error.
+        """
+        if len(mass_scale) != self.nq:
+            raise CollabError(f"mass_scale needs {self.nq} factors, got {len(mass_scale)}")
+        other = RobotModel(urdf=self.urdf_path, body=self.body_path)
+        for joint, scale in enumerate(mass_scale, start=1):
+            inertia = other._model.inertias[joint]
+            other._model.inertias[joint] = pin.Inertia(
+                inertia.mass * scale, inertia.lever, inertia.inertia * scale
+            )
+        other._model.armature = other._model.armature * armature_scale
+        other._data = other._model.createData()
+        return other
+
+    # --- kinematics ---------------------------------------------------------------------------
+
+    def _check_q(self, q: FloatArray) -> None:
+        if q.shape != (self.nq,):
+            raise CollabError(f"q must have shape ({self.nq},), got {q.shape}")
+
+    def tool_pose(self, q: FloatArray) -> FloatArray:
+        """The tool frame's pose in W as a 4x4 homogeneous matrix."""
+        self._check_q(q)
+        pin.framesForwardKinematics(self._model, self._data, q)
+        return np.array(self._data.oMf[self._tool_id].homogeneous)
+
+    def tool_jacobian(self, q: FloatArray) -> FloatArray:
+        """6 x nq Jacobian of the tool frame: rows (v_x, v_y, v_z, w_x, w_y, w_z) in W."""
+        self._check_q(q)
+        return np.array(pin.computeFrameJacobian(self._model, self._data, q, self._tool_id, _LWA))
+
+    def control_point_positions(self, q: FloatArray) -> FloatArray:
+        """(n, 3) positions of the control points in W [m]."""
+        self._check_q(q)
+        pin.framesForwardKinematics(self._model, self._data, q)
+        return np.array([self._data.oMf[i].translation for i in self._cp_ids])
+
+    def control_point_jacobians(self, q: FloatArray) -> FloatArray:
+        """(n, 3, nq) linear Jacobians of the control points in W."""
+        self._check_q(q)
+        pin.computeJointJacobians(self._model, self._data, q)
+        pin.updateFramePlacements(self._model, self._data)
+        return np.array(
+            [pin.getFrameJacobian(self._model, self._data, i, _LWA)[:3] for i in self._cp_ids]
+        )
+
+    def point_jacobian(self, q: FloatArray, link: str, point_link: FloatArray) -> FloatArray:
+        """3 x nq linear Jacobian of a point given in a link's frame."""
+        self._check_q(q)
+        frame_id = self._model.getFrameId(self._link_name(link, "point_jacobian"))
+        pin.computeJointJacobians(self._model, self._data, q)
+        pin.updateFramePlacements(self._model, self._data)
+        J = pin.getFrameJacobian(self._model, self._data, frame_id, _LWA)
+        oMf = self._data.oMf[frame_id]
+        r = oMf.rotation @ np.asarray(point_link, dtype=float)
+        # v_point = v_frame + w x r = v_frame - [r]x w
+        return np.array(J[:3] - pin.skew(r) @ J[3:])
+
+    def link_pose(self, q: FloatArray, link: str) -> FloatArray:
+        """A link frame's pose in W as a 4x4 homogeneous matrix."""
+        self._check_q(q)
+        frame_id = self._model.getFrameId(self._link_name(link, "link_pose"))
+        pin.framesForwardKinematics(self._model, self._data, q)
+        return np.array(self._data.oMf[frame_id].homogeneous)
+
+    def capsules_world(self, q: FloatArray) -> CapsulesWorld:
+        """The collision capsules at configuration q, in W."""
+        self._check_q(q)
+        pin.forwardKinematics(self._model, self._data, q)
+        oMi = self._data.oMi
+        R = np.array([oMi[j].rotation for j in self._capsule_joint])
+        p = np.array([oMi[j].translation for j in self._capsule_joint])
+        ends = np.einsum("nij,nkj->nki", R, self._capsule_ends_joint) + p[:, None, :]
+        return CapsulesWorld(a=ends[:, 0], b=ends[:, 1], radius=np.array(self.capsule_radius))
+
+    # --- dynamics -----------------------------------------------------------------------------
+
+    def mass_matrix(self, q: FloatArray) -> FloatArray:
+        """M(q) [kg m^2], symmetric positive definite, armature included."""
+        self._check_q(q)
+        M = pin.crba(self._model, self._data, q)
+        return np.asarray(np.triu(M) + np.triu(M, 1).T)
+
+    def coriolis_matrix(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """C(q, dq) with the Christoffel factorisation: dM/dt - 2C is skew-symmetric."""
+        self._check_q(q)
+        return np.array(pin.computeCoriolisMatrix(self._model, self._data, q, dq))
+
+    def gravity(self, q: FloatArray) -> FloatArray:
+        """g(q) [Nm], the joint torques that hold the arm still against gravity."""
+        self._check_q(q)
+        return np.array(pin.computeGeneralizedGravity(self._model, self._data, q))
+
+    def nonlinear_effects(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """C(q, dq) dq + g(q) [Nm]."""
+        self._check_q(q)
+        return np.array(pin.nonLinearEffects(self._model, self._data, q, dq))
+
+    def inverse_dynamics(self, q: FloatArray, dq: FloatArray, ddq: FloatArray) -> FloatArray:
+        """tau = M(q) ddq + C(q, dq) dq + g(q) [Nm] (recursive Newton-Euler)."""
+        self._check_q(q)
+        return np.array(pin.rnea(self._model, self._data, q, dq, ddq))
+
+    def forward_dynamics(self, q: FloatArray, dq: FloatArray, tau: FloatArray) -> FloatArray:
+        """ddq = M(q)^-1 (tau - C(q, dq) dq - g(q)) [rad/s^2] (articulated body algorithm)."""
+        self._check_q(q)
+        return np.array(pin.aba(self._model, self._data, q, dq, tau))
+
+    def total_mass(self) -> float:
+        """[kg] of every body of the URDF, the fixed base included."""
+        return float(sum(inertia.mass for inertia in self._model.inertias))
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with path.open("rb") as f:
+            return tomllib.load(f)
+    except OSError as exc:
+        raise CollabError(f"cannot read {path}: {exc.strerror}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise CollabError(f"{path}: not valid TOML ({exc})") from exc

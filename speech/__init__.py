@@ -1,0 +1,1 @@
+"""Speech: audio sources, voice activity, recognizers and the command vocabulary."""

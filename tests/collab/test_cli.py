@@ -1,0 +1,116 @@
+"""`collab run` end to end: exit code, summary, and a `.rrd` read back with Rerun's own reader."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from rerun.chunk import RrdReader
+
+from collab.cli import main
+
+
+def collab(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "collab", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def rows_per_entity(path: Path) -> dict[str, int]:
+    rows: dict[str, int] = {}
+    for chunk in RrdReader(str(path)).stream():
+        if not chunk.is_static:
+            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    return rows
+
+
+def event_texts(path: Path) -> list[str]:
+    texts: list[str] = []
+    for chunk in RrdReader(str(path)).stream():
+        if chunk.entity_path == "/events":
+            for row in chunk.to_record_batch().column("TextLog:text").to_pylist():
+                texts.extend(row)
+    return texts
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("run")
+    result = collab(
+        "run",
+        "stop_and_resume",
+        "--duration",
+        "6",
+        "--save",
+        "s.rrd",
+        "--summary",
+        "s.json",
+        cwd=folder,
+    )
+    assert result.returncode == 0, result.stderr
+    return folder
+
+
+def test_the_summary_has_the_documented_keys(run_dir: Path) -> None:
+    summary = json.loads((run_dir / "s.json").read_text())
+    for key in ("sim_time_s", "wall_time_s", "real_time_factor", "ticks", "modes"):
+        assert key in summary
+    assert summary["sim_time_s"] == pytest.approx(6.0)
+    assert summary["ticks"] == 6000
+    assert summary["real_time_factor"] == pytest.approx(
+        summary["sim_time_s"] / summary["wall_time_s"]
+    )
+    assert [m["mode"] for m in summary["modes"]] == ["coexistence", "stopped", "coexistence"]
+
+
+def test_the_recording_has_every_entity_at_its_rate(run_dir: Path) -> None:
+    rows = rows_per_entity(run_dir / "s.rrd")
+    assert rows["/plots/joints/position"] == 600  # 6 s at 100 Hz
+    assert rows["/plots/joints/torque"] == 600
+    assert rows["/plots/mode"] == 600
+    assert rows["/world/robot/links"] == pytest.approx(6 * 30, abs=3)  # every 33 ticks
+    assert rows["/world/robot/control_points"] == rows["/world/robot/links"]
+    assert rows["/events"] >= 2  # the two transitions, plus task events
+
+
+def test_the_recording_holds_the_transitions_with_their_cause(run_dir: Path) -> None:
+    texts = event_texts(run_dir / "s.rrd")
+    assert "mode coexistence -> stopped: stop (script)" in texts
+    assert "mode stopped -> coexistence: resume (script)" in texts
+    assert "task: reached above_pick" in texts
+
+
+def test_the_recording_verifies(run_dir: Path) -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "rerun", "rrd", "verify", str(run_dir / "s.rrd")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_an_unknown_scenario_is_a_clear_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "no_such_scenario", "--quiet"]) == 2
+    assert "no scenario named 'no_such_scenario'; shipped: " in capsys.readouterr().err
+
+
+def test_a_bad_duration_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["run", "--duration", "-3"])
+    assert "expected a positive number of seconds" in capsys.readouterr().err
+
+
+def test_help_lists_the_options(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = capsys.readouterr().out
+    for option in ("SCENARIO", "--duration", "--seed", "--save", "--spawn", "--summary"):
+        assert option in out

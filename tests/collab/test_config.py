@@ -1,0 +1,63 @@
+"""Scenario files: shipped ones load, bad ones fail with errors that say what is valid."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from collab.config import SessionConfig, load_session_config, scenario_names
+from perception.errors import CollabError
+
+
+@pytest.mark.parametrize("name", scenario_names())
+def test_every_shipped_scenario_loads(name: str) -> None:
+    config = load_session_config(name)
+    assert isinstance(config, SessionConfig)
+    assert config.name == name
+
+
+def test_no_scenario_means_the_default() -> None:
+    assert load_session_config(None).name == "default"
+
+
+def test_an_unknown_key_lists_the_valid_ones(tmp_path: Path) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text("[task]\nspeed = 0.2\n")
+    with pytest.raises(
+        CollabError, match=r"s.toml: task: unknown key\(s\) \['speed'\]; valid keys: .*speed_m_s"
+    ):
+        load_session_config(str(path))
+
+
+def test_a_wrong_type_names_the_key(tmp_path: Path) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text('duration_s = "long"\n')
+    with pytest.raises(CollabError, match=r"duration_s: expected a finite number, got 'long'"):
+        load_session_config(str(path))
+
+
+def test_an_out_of_range_value_says_the_range(tmp_path: Path) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text("[task]\nspeed_m_s = 5.0\n")
+    with pytest.raises(CollabError, match=r"speed_m_s must be in \(0, 1\] \[m/s\]"):
+        load_session_config(str(path))
+
+
+def test_waypoints_are_read_as_a_list_of_tables(tmp_path: Path) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text('[[task.waypoints]]\nname = "a"\nposition_m = [0.5, 0.0, 0.3]\ndwell_s = 1\n')
+    config = load_session_config(str(path))
+    assert [w.name for w in config.task.waypoints] == ["a"]
+    assert config.task.waypoints[0].dwell_s == 1.0
+
+
+def test_an_unknown_scenario_name_lists_the_shipped_ones() -> None:
+    with pytest.raises(CollabError, match=r"no scenario named 'nope'; shipped: .*default"):
+        load_session_config("nope")
+
+
+def test_overrides_are_validated() -> None:
+    with pytest.raises(CollabError, match=r"duration_s"):
+        load_session_config().with_overrides(duration_s=-1.0)
+    assert load_session_config().with_overrides(seed=7).seed == 7
