@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from collections.abc import Sequence
@@ -10,6 +11,14 @@ from pathlib import Path
 
 from collab.config import load_session_config, scenario_names
 from perception.errors import CollabError
+
+#: Further top-level commands: modules with `register(subparsers)`, which adds the command's
+#: parser and sets `handler` (a function of the parsed arguments returning the exit code).
+COMMAND_MODULES: tuple[str, ...] = ()
+
+#: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
+#: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.
+EVAL_MODULES: tuple[str, ...] = ()
 
 
 def _positive_float(text: str) -> float:
@@ -92,6 +101,20 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_eval(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    evaluate = subparsers.add_parser(
+        "eval",
+        help="run an evaluation suite and print its results",
+        description="Evaluation suites: each prints a table, or JSON with --json.",
+    )
+    suites = evaluate.add_subparsers(dest="suite", metavar="SUITE", required=True)
+    for name in EVAL_MODULES:
+        module = importlib.import_module(name)
+        suite = suites.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(suite)
+        suite.set_defaults(handler=module.run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="collab",
@@ -99,6 +122,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     _add_run(subparsers)
+    if EVAL_MODULES:
+        _add_eval(subparsers)
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(subparsers)
     return parser
 
 

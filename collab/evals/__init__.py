@@ -1,0 +1,1 @@
+"""Evaluation suites behind `collab eval NAME` (one module each)."""

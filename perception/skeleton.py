@@ -1,0 +1,274 @@
+"""Skeletons: the Kinect v1 20-joint set, single frames and tracks, and their file formats.
+
+Files read here:
+- the Kinect skeleton CSV as public gesture datasets publish it (MSRC-12): space-separated, no
+  header, 81 columns: timestamp [us], then 20 joints x (x, y, z, w) [m] in the Kinect's skeleton
+  space; rows of zeros mean "nobody tracked"; LF or CRLF; plain or gzip (.gz);
+- the project's own `skeleton.csv` (recording format): the same 81 columns, then `tracked`
+  (0 or 1) and 20 per-joint confidences in [0, 1] (102 columns);
+- `.tagstream` labels: header `XQPCTick;Tag`, lines `<tick>;G<n> <name>`, one per gesture
+  instance at its action point, microseconds = tick / 49.875.
+
+Frames: the Kinect skeleton space has y up and z pointing away from the sensor, so x points to
+the sensor's left. `T_camera_kinect` maps it to the camera's optical frame (x right, y down).
+"""
+
+from __future__ import annotations
+
+import enum
+import gzip
+import io
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from perception.errors import CollabError
+
+FloatArray = np.ndarray
+
+
+class Joint(enum.IntEnum):
+    """The Kinect SDK v1 joint order (NUI_SKELETON_POSITION_INDEX)."""
+
+    HIP_CENTER = 0
+    SPINE = 1
+    SHOULDER_CENTER = 2
+    HEAD = 3
+    SHOULDER_LEFT = 4
+    ELBOW_LEFT = 5
+    WRIST_LEFT = 6
+    HAND_LEFT = 7
+    SHOULDER_RIGHT = 8
+    ELBOW_RIGHT = 9
+    WRIST_RIGHT = 10
+    HAND_RIGHT = 11
+    HIP_LEFT = 12
+    KNEE_LEFT = 13
+    ANKLE_LEFT = 14
+    FOOT_LEFT = 15
+    HIP_RIGHT = 16
+    KNEE_RIGHT = 17
+    ANKLE_RIGHT = 18
+    FOOT_RIGHT = 19
+
+
+N_JOINTS = len(Joint)
+JOINT_NAMES: tuple[str, ...] = tuple(j.name.lower() for j in Joint)
+
+#: Parent-child pairs of the Kinect skeleton, for drawing and for the body model.
+BONES: tuple[tuple[Joint, Joint], ...] = (
+    (Joint.HIP_CENTER, Joint.SPINE),
+    (Joint.SPINE, Joint.SHOULDER_CENTER),
+    (Joint.SHOULDER_CENTER, Joint.HEAD),
+    (Joint.SHOULDER_CENTER, Joint.SHOULDER_LEFT),
+    (Joint.SHOULDER_LEFT, Joint.ELBOW_LEFT),
+    (Joint.ELBOW_LEFT, Joint.WRIST_LEFT),
+    (Joint.WRIST_LEFT, Joint.HAND_LEFT),
+    (Joint.SHOULDER_CENTER, Joint.SHOULDER_RIGHT),
+    (Joint.SHOULDER_RIGHT, Joint.ELBOW_RIGHT),
+    (Joint.ELBOW_RIGHT, Joint.WRIST_RIGHT),
+    (Joint.WRIST_RIGHT, Joint.HAND_RIGHT),
+    (Joint.HIP_CENTER, Joint.HIP_LEFT),
+    (Joint.HIP_LEFT, Joint.KNEE_LEFT),
+    (Joint.KNEE_LEFT, Joint.ANKLE_LEFT),
+    (Joint.ANKLE_LEFT, Joint.FOOT_LEFT),
+    (Joint.HIP_CENTER, Joint.HIP_RIGHT),
+    (Joint.HIP_RIGHT, Joint.KNEE_RIGHT),
+    (Joint.KNEE_RIGHT, Joint.ANKLE_RIGHT),
+    (Joint.ANKLE_RIGHT, Joint.FOOT_RIGHT),
+)
+
+#: Kinect skeleton space (x sensor's left, y up, z away) -> camera optical frame (x right, y down).
+T_camera_kinect = np.diag([-1.0, -1.0, 1.0, 1.0])
+T_camera_kinect.setflags(write=False)
+
+TAG_TICKS_PER_US = 49.875  # tagstream ticks per microsecond (MSRC-12)
+KINECT_COLUMNS = 1 + 4 * N_JOINTS  # 81
+RECORDING_COLUMNS = KINECT_COLUMNS + 1 + N_JOINTS  # 102
+
+
+@dataclass(frozen=True, kw_only=True)
+class Skeleton:
+    """One tracker frame: 20 joints in metres, in the named frame."""
+
+    t: float  # [s]
+    positions: FloatArray  # [m] (20, 3)
+    confidence: FloatArray  # [-] (20,) in [0, 1]; 0 where the joint is not seen
+    tracked: bool  # False: nobody tracked, positions meaningless
+    frame: str = "kinect"  # "kinect", "camera" (optical) or "world"
+
+    def joint(self, joint: Joint) -> FloatArray:
+        return np.asarray(self.positions[joint])
+
+    def transformed(self, T_target_frame: FloatArray, frame: str) -> Skeleton:
+        """The same skeleton with positions mapped by a 4x4 transform into `frame`."""
+        positions = self.positions @ T_target_frame[:3, :3].T + T_target_frame[:3, 3]
+        return Skeleton(
+            t=self.t,
+            positions=positions,
+            confidence=self.confidence,
+            tracked=self.tracked,
+            frame=frame,
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class SkeletonTrack:
+    """A sequence of skeleton frames with their times."""
+
+    t: FloatArray  # [s] (n,) increasing
+    positions: FloatArray  # [m] (n, 20, 3)
+    confidence: FloatArray  # [-] (n, 20)
+    tracked: FloatArray  # (n,) bool
+    frame: str = "kinect"
+
+    def __post_init__(self) -> None:
+        n = len(self.t)
+        if self.positions.shape != (n, N_JOINTS, 3) or self.confidence.shape != (n, N_JOINTS):
+            raise ValueError("a skeleton track needs positions (n, 20, 3) and confidence (n, 20)")
+        if self.tracked.shape != (n,):
+            raise ValueError("a skeleton track needs one tracked flag per frame")
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __getitem__(self, i: int) -> Skeleton:
+        return Skeleton(
+            t=float(self.t[i]),
+            positions=self.positions[i],
+            confidence=self.confidence[i],
+            tracked=bool(self.tracked[i]),
+            frame=self.frame,
+        )
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+
+    def transformed(self, T_target_frame: FloatArray, frame: str) -> SkeletonTrack:
+        positions = self.positions @ T_target_frame[:3, :3].T + T_target_frame[:3, 3]
+        return SkeletonTrack(
+            t=self.t,
+            positions=positions,
+            confidence=self.confidence,
+            tracked=self.tracked,
+            frame=frame,
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Tag:
+    """A labelled gesture instance at its action point."""
+
+    t: float  # [s] on the skeleton CSV's clock
+    gesture: str  # "G1" .. "G12"
+    name: str  # the label's text, e.g. "lift outstretched arms"
+
+
+# --- reading --------------------------------------------------------------------------------------
+
+
+def _read_text(path: Path) -> str:
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise CollabError(f"cannot read {path}: {exc.strerror}") from exc
+    if raw[:2] == b"\x1f\x8b":
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError, gzip.BadGzipFile) as exc:
+            raise CollabError(f"{path}: a damaged gzip file ({exc})") from exc
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CollabError(f"{path}: not a text file (byte {exc.start} is not UTF-8)") from exc
+
+
+def read_skeleton_csv(path: Path | str) -> SkeletonTrack:
+    """A Kinect skeleton CSV (81 columns) or the project's skeleton.csv (102 columns).
+
+    Times are the file's timestamps in seconds. In a Kinect CSV a frame whose joints are all zero
+    is untracked and a tracked frame's joints have confidence 1.
+    """
+    path = Path(path)
+    text = _read_text(path)
+    rows = [line.split() for line in text.splitlines() if line.strip()]
+    if not rows:
+        raise CollabError(f"{path}: no skeleton frames (an empty file)")
+    width = len(rows[0]) if len(rows[0]) in (KINECT_COLUMNS, RECORDING_COLUMNS) else KINECT_COLUMNS
+    bad = next((i for i, r in enumerate(rows) if len(r) != width), None)
+    if bad is not None:
+        raise CollabError(
+            f"{path}: line {bad + 1} has {len(rows[bad])} columns; a skeleton CSV has "
+            f"{KINECT_COLUMNS} (timestamp [us], 20 x (x, y, z, w)) or {RECORDING_COLUMNS} "
+            "(that, then tracked and 20 confidences), the same on every line"
+        )
+    try:
+        data = np.array(rows, dtype=float)
+    except ValueError as exc:
+        raise CollabError(f"{path}: a value is not a number ({exc})") from exc
+    if not np.all(np.isfinite(data)):
+        line = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
+        raise CollabError(f"{path}: line {line + 1} holds a value that is not finite")
+    t = data[:, 0] * 1e-6
+    if np.any(np.diff(t) < 0):
+        line = int(np.argmax(np.diff(t) < 0)) + 2
+        raise CollabError(f"{path}: line {line}: timestamps go backwards")
+    joints = data[:, 1:KINECT_COLUMNS].reshape(len(data), N_JOINTS, 4)
+    positions = joints[:, :, :3].copy()
+    if data.shape[1] == RECORDING_COLUMNS:
+        tracked = data[:, KINECT_COLUMNS] > 0.5
+        confidence = np.clip(data[:, KINECT_COLUMNS + 1 :], 0.0, 1.0)
+    else:
+        tracked = np.any(joints != 0.0, axis=(1, 2))
+        confidence = np.where(tracked[:, None], 1.0, 0.0) * np.ones((1, N_JOINTS))
+    return SkeletonTrack(
+        t=t, positions=positions, confidence=confidence, tracked=tracked, frame="kinect"
+    )
+
+
+_TAG_LINE = re.compile(r"^\s*(\d+)\s*;\s*(G\d+)\s*(.*?)\s*$")
+
+
+def read_tagstream(path: Path | str) -> list[Tag]:
+    """The labelled action points of a `.tagstream` file (plain or gzip), in time order."""
+    path = Path(path)
+    lines = [line for line in _read_text(path).splitlines() if line.strip()]
+    if not lines or lines[0].strip().replace(" ", "") != "XQPCTick;Tag":
+        raise CollabError(f"{path}: a tagstream starts with the header 'XQPCTick;Tag'")
+    tags = []
+    for number, line in enumerate(lines[1:], start=2):
+        match = _TAG_LINE.match(line)
+        if match is None:
+            raise CollabError(f"{path}: line {number} is not '<tick>;G<n> <name>': {line[:80]!r}")
+        tick, gesture, name = match.groups()
+        tags.append(
+            Tag(t=int(tick) / TAG_TICKS_PER_US * 1e-6, gesture=gesture, name=" ".join(name.split()))
+        )
+    return sorted(tags, key=lambda tag: tag.t)
+
+
+# --- formatting ---------------------------------------------------------------------------------
+
+
+def format_skeleton_rows(
+    t: Sequence[float] | FloatArray,
+    positions: FloatArray,
+    confidence: FloatArray,
+    tracked: Sequence[bool] | FloatArray,
+) -> str:
+    """Lines of the project's skeleton.csv (102 columns) for the given frames."""
+    out = io.StringIO()
+    for ti, p, c, k in zip(t, positions, confidence, tracked, strict=True):
+        joints = (
+            np.concatenate([p, np.ones((N_JOINTS, 1))], axis=1).ravel()
+            if k
+            else np.zeros(4 * N_JOINTS)
+        )
+        values = " ".join(f"{v:.6f}" for v in joints)
+        conf = " ".join(f"{v:.3f}" for v in (c if k else np.zeros(N_JOINTS)))
+        out.write(f"{round(ti * 1e6)} {values} {int(bool(k))} {conf}\n")
+    return out.getvalue()
