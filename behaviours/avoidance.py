@@ -25,7 +25,7 @@ FloatArray = np.ndarray
 
 def scale_to_limits(dq: FloatArray, dq_max: FloatArray) -> FloatArray:
     """dq scaled by one factor so that no joint exceeds its velocity limit."""
-    ratio = float(np.max(np.abs(dq) / dq_max))
+    ratio = max(abs(float(v)) / float(limit) for v, limit in zip(dq, dq_max, strict=True))
     return dq / ratio if ratio > 1.0 else dq
 
 

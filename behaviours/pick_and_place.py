@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,7 +73,7 @@ class PickAndPlace:
 
     def update(self, t: float, tool_pose: FloatArray) -> TaskCommand:
         e = self.error(tool_pose)
-        distance = float(np.linalg.norm(e))
+        distance = math.sqrt(float(e @ e))
         if self.phase is Phase.MOVING and distance < self.tolerance_m:
             self.phase = Phase.DWELLING
             self._dwell_until = t + self.goal.dwell_s
@@ -84,7 +85,7 @@ class PickAndPlace:
                 self.cycles += 1
                 self.events.append(f"cycle {self.cycles} done")
             e = self.error(tool_pose)
-            distance = float(np.linalg.norm(e))
+            distance = math.sqrt(float(e @ e))
         gain = min(self.gain, self.speed_m_s / distance) if distance > 0 else self.gain
         linear = e * gain
         angular = self.orientation_gain * pin.log3(self.orientation @ tool_pose[:3, :3].T)

@@ -17,6 +17,14 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from collab.checks import require as _check
+from collab.sim.settings import (
+    CameraConfig,
+    ContactConfig,
+    HumanConfig,
+    SceneConfig,
+    TrackerConfig,
+)
 from perception.errors import CollabError
 
 # --- sections -----------------------------------------------------------------------------------
@@ -82,11 +90,15 @@ class SimConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class VizConfig:
-    scene_rate_hz: float = 30.0  # [Hz] 3D scene (robot, control points, targets)
-    plot_rate_hz: float = 100.0  # [Hz] joint plots
+    scene_rate_hz: float = 30.0  # [Hz] 3D scene (robot, person, control points, targets)
+    plot_rate_hz: float = 100.0  # [Hz] joint and distance plots
+    depth_rate_hz: float = 5.0  # [Hz] depth images (each about 40 kB at the default size)
+    depth_downsample: int = 2  # [-] log every n-th pixel of every n-th row
 
     def __post_init__(self) -> None:
         _check(self.scene_rate_hz > 0 and self.plot_rate_hz > 0, "viz rates must be > 0 [Hz]")
+        _check(self.depth_rate_hz >= 0, "viz depth_rate_hz must be >= 0 [Hz] (0: no depth images)")
+        _check(1 <= self.depth_downsample <= 16, "viz depth_downsample must be in [1, 16]")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -112,6 +124,11 @@ class SessionConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     viz: VizConfig = field(default_factory=VizConfig)
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    human: HumanConfig = field(default_factory=HumanConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
     events: tuple[ScriptedEvent, ...] = ()
 
     def __post_init__(self) -> None:
@@ -141,11 +158,6 @@ class SessionConfig:
 
 
 # --- loading ------------------------------------------------------------------------------------
-
-
-def _check(condition: bool, message: str) -> None:
-    if not condition:
-        raise ValueError(message)
 
 
 def scenario_names() -> list[str]:
@@ -184,7 +196,13 @@ def load_session_config(name_or_path: str | None = None) -> SessionConfig:
         raise CollabError(f"cannot read scenario {path}: {exc.strerror}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise CollabError(f"{path}: not valid TOML ({exc})") from exc
-    return from_mapping(SessionConfig, data, where=str(path))
+    config = from_mapping(SessionConfig, data, where=str(path))
+    track = config.human.track
+    if track and not Path(track).is_absolute():
+        # A track named in a scenario file is found beside the file.
+        human = dataclasses.replace(config.human, track=str((path.parent / track).resolve()))
+        config = dataclasses.replace(config, human=human)
+    return config
 
 
 T = typing.TypeVar("T")

@@ -22,7 +22,7 @@ from behaviours.percepts import Percepts
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from collab.config import SessionConfig
 from collab.modes import Event, Mode, ModeChange, ModeMachine
-from collab.sim.cell import SimulatedCell, build_cell
+from collab.sim.cell import GroundTruth, SimulatedCell, build_cell
 from collab.sources import Observation, Sink, Source
 from perception.errors import CollabError
 from perception.models import MODELS_DIR
@@ -42,6 +42,7 @@ class TickRecord:
     target_velocity: FloatArray  # [rad/s] what the safety filter asked Ruckig for
     command: TaskCommand
     mode: Mode
+    truth: GroundTruth | None = None  # the simulator's ground truth, when the source has one
 
 
 class Logger(Protocol):
@@ -88,6 +89,10 @@ class Summary:
     max_tracking_error_rad: float = 0.0
     jerk_limiter_failures: int = 0
     end_stop_hits: int = 0
+    depth_frames: int = 0
+    min_true_distance_m: float | None = None  # robot to person, over the run (None: no person)
+    collisions: int | None = None  # ticks with any robot-person contact
+    contact_time_s: float | None = None
 
     def to_json_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -179,6 +184,7 @@ class Session:
                         target_velocity=self.safety.last_target_velocity,
                         command=command,
                         mode=self.machine.mode,
+                        truth=self.cell.truth if self.cell else None,
                     )
                 )
                 ticks_done = tick + 1
@@ -190,6 +196,8 @@ class Session:
         if progress is not None:
             progress(1.0)
         sim_time = ticks_done * period
+        truth = self.cell.truth if self.cell else None
+        has_person = self.cell is not None and self.cell.person is not None
         return Summary(
             scenario=config.name,
             seed=config.seed,
@@ -202,6 +210,14 @@ class Session:
             max_tracking_error_rad=self.cell.max_tracking_error_rad if self.cell else 0.0,
             jerk_limiter_failures=self.safety.limiter.failures,
             end_stop_hits=self.cell.arm.end_stop_hits if self.cell else 0,
+            depth_frames=truth.depth_frames if truth else 0,
+            min_true_distance_m=(
+                truth.min_distance_m
+                if truth and has_person and math.isfinite(truth.min_distance_m)
+                else None
+            ),
+            collisions=truth.collision_ticks if truth and has_person else None,
+            contact_time_s=truth.collision_ticks * period if truth and has_person else None,
         )
 
     def _due_events(self, t: float) -> list[Event]:

@@ -10,7 +10,9 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from behaviours.command import JointReference
+from perception.camera import DepthFrame
 from perception.robot import JointState
+from perception.skeleton import Skeleton
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -20,6 +22,8 @@ class Observation:
     t: float  # [s]
     tick: int
     joints: JointState
+    depth: DepthFrame | None = None  # a depth frame, when one arrived at this tick
+    skeleton: Skeleton | None = None  # the tracker's skeleton (camera frame), when one arrived
 
 
 class Source(Protocol):

@@ -4,7 +4,13 @@ Entity tree (design brief section 10):
   world/robot/links            Capsules3D, the collision capsules, at the scene rate
   world/robot/control_points   Points3D with the control points' radii
   world/task/waypoints         Points3D, static; world/task/goal the current goal
+  world/person/body            Capsules3D, the person's true body (simulation), scene rate
+  world/person/skeleton        Points3D + LineStrips3D: the tracker's skeleton, as it arrives
+  world/camera                 Transform3D (static); world/camera/image Pinhole (static)
+  world/camera/image/depth     EncodedDepthImage (16-bit PNG, mm), at the depth rate and size
+  world/contacts               Arrows3D: true contact forces on the robot (1 cm per N)
   plots/joints/{position,velocity,torque,tracking_error}   one series per joint, plot rate
+  plots/truth/distance         true robot-person distance [m]; plots/truth/control_points each
   plots/mode                   the mode's index (see the series name), plot rate
   events                       TextLog: mode transitions with their cause, task events
 Timelines: `time` (duration, s) and `tick` (sequence). Plots are buffered and sent in columns,
@@ -13,16 +19,20 @@ so logging costs the 1 kHz loop little; the 3D scene is logged at its own lower 
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import cv2
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
 from collab.config import VizConfig
 from collab.modes import Mode, ModeChange
+from perception.camera import Camera, DepthFrame
 from perception.robot import RobotModel
+from perception.skeleton import BONES, Skeleton
 
 if TYPE_CHECKING:
     from collab.session import Session, TickRecord
@@ -32,6 +42,23 @@ FloatArray = np.ndarray
 MODE_INDEX = {mode: i for i, mode in enumerate(Mode)}
 _ROBOT_COLOR = (255, 140, 0)
 _CONTROL_POINT_COLOR = (0, 160, 255)
+_PERSON_COLOR = (90, 170, 255)
+_SKELETON_COLOR = (20, 220, 120)
+_CONTACT_COLOR = (255, 30, 30)
+FORCE_ARROW_M_PER_N = 0.01  # [m/N]
+_BONE_INDEX = np.array([[a, b] for a, b in BONES])
+
+
+def depth_png(depth: FloatArray, downsample: int) -> bytes:
+    """A depth image as a 16-bit PNG in millimetres, 0 for no reading (the TUM RGB-D convention)."""
+    small = depth[::downsample, ::downsample]
+    mm = np.where(np.isfinite(small), np.round(small * 1000.0), 0.0)
+    ok, data = cv2.imencode(
+        ".png", np.clip(mm, 0, 65535).astype(np.uint16), [cv2.IMWRITE_PNG_COMPRESSION, 1]
+    )
+    if not ok:
+        raise ValueError("PNG encoding of a depth image failed")
+    return bytes(data.tobytes())
 
 
 def capsule_poses(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -109,6 +136,12 @@ class RerunLogger:
         self.robot: RobotModel | None = None
         self._columns: list[_Columns] = []
         self._closed = False
+        self._camera: Camera | None = None
+        self._depth_every_s = math.inf if config.depth_rate_hz == 0 else 1.0 / config.depth_rate_hz
+        self._next_depth_t = 0.0
+        self._last_goal: object = None
+        self._person_shown = False
+        self._contacts_shown = False
 
     # --- the Logger protocol -------------------------------------------------------------------
 
@@ -144,6 +177,16 @@ class RerunLogger:
         self._mode = _Columns("plots/mode", 1)
         self._columns = [self._position, self._velocity, self._torque, self._error, self._mode]
         self._task = session.task
+        self._has_person = session.cell is not None and session.cell.person is not None
+        if session.cell is not None and session.cell.camera is not None:
+            self._log_camera(session.cell.camera.camera)
+        if self._has_person:
+            names = [cp.name for cp in session.robot.control_points]
+            rec.log("plots/truth/distance", rr.SeriesLines(names=["robot-person"]), static=True)
+            rec.log("plots/truth/control_points", rr.SeriesLines(names=names), static=True)
+            self._distance = _Columns("plots/truth/distance", 1)
+            self._cp_distance = _Columns("plots/truth/control_points", len(names))
+            self._columns += [self._distance, self._cp_distance]
 
     def log_tick(self, record: TickRecord) -> None:
         tick, t = record.tick, record.t
@@ -154,11 +197,25 @@ class RerunLogger:
             self._torque.add(tick, t, joints.tau)
             self._error.add(tick, t, record.reference.q - joints.q)
             self._mode.add(tick, t, np.array([MODE_INDEX[record.mode]]))
+            if self._has_person and record.truth is not None:
+                # inf (nobody there) would break the plot's scale: NaN leaves a gap instead
+                distance = record.truth.distance_m
+                self._distance.add(
+                    tick, t, np.array([distance if math.isfinite(distance) else np.nan])
+                )
+                cp = record.truth.cp_distance_m
+                self._cp_distance.add(tick, t, np.where(np.isfinite(cp), cp, np.nan))
             if full:
                 for columns in self._columns:
                     columns.flush(self.rec)
         if tick % self.scene_every == 0:
             self._log_scene(record)
+        observation = record.observation
+        if observation.depth is not None and observation.t >= self._next_depth_t - 1e-9:
+            self._next_depth_t = observation.t + self._depth_every_s
+            self._log_depth(tick, observation.depth)
+        if observation.skeleton is not None:
+            self._log_skeleton(tick, observation.skeleton)
 
     def log_change(self, change: ModeChange, tick: int) -> None:
         self._at(tick, change.t)
@@ -210,16 +267,103 @@ class RerunLogger:
             ),
         )
         goal = self._task.goal
+        if goal is not self._last_goal:
+            self._last_goal = goal
+            self.rec.log(
+                "world/task/goal",
+                rr.Points3D(
+                    [goal.position_m], radii=0.025, colors=(255, 60, 60), labels=[goal.name]
+                ),
+            )
+        truth = record.truth
+        if truth is None or not self._has_person:
+            return
+        if truth.person_capsules is None:
+            if self._person_shown:
+                self.rec.log("world/person/body", rr.Clear(recursive=False))
+            self._person_shown = False
+        else:
+            self._person_shown = True
+            body = truth.person_capsules
+            lengths, quats = capsule_poses(body[:, 0:3], body[:, 3:6])
+            self.rec.log(
+                "world/person/body",
+                rr.Capsules3D(
+                    lengths=lengths, radii=body[:, 6], translations=body[:, 0:3], quaternions=quats,
+                    colors=_PERSON_COLOR,
+                ),
+            )  # fmt: skip
+        if truth.contacts:
+            self.rec.log(
+                "world/contacts",
+                rr.Arrows3D(
+                    origins=[c.point_world for c in truth.contacts],
+                    vectors=[c.force_world * FORCE_ARROW_M_PER_N for c in truth.contacts],
+                    colors=_CONTACT_COLOR,
+                    labels=[
+                        f"{np.linalg.norm(c.force_world):.0f} N {c.part}" for c in truth.contacts
+                    ],
+                ),
+            )
+            self._contacts_shown = True
+        elif self._contacts_shown:
+            self.rec.log("world/contacts", rr.Clear(recursive=False))
+            self._contacts_shown = False
+
+    def _log_camera(self, camera: Camera) -> None:
+        self._camera = camera
+        T = camera.T_world_camera
         self.rec.log(
-            "world/task/goal",
-            rr.Points3D([goal.position_m], radii=0.025, colors=(255, 60, 60), labels=[goal.name]),
+            "world/camera", rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True
+        )
+        k = camera.intrinsics.scaled(self.config.depth_downsample)
+        self.rec.log(
+            "world/camera/image",
+            rr.Pinhole(
+                image_from_camera=k.K, resolution=[k.width, k.height],
+                camera_xyz=rr.ViewCoordinates.RDF, image_plane_distance=0.3,
+            ),
+            static=True,
+        )  # fmt: skip
+
+    def _log_depth(self, tick: int, frame: DepthFrame) -> None:
+        self._at(tick, frame.t)
+        n = self.config.depth_downsample
+        if self._camera is None:
+            self._log_camera(frame.camera)
+        self.rec.log(
+            "world/camera/image/depth",
+            rr.EncodedDepthImage(
+                blob=depth_png(frame.depth, n), media_type="image/png", meter=1000.0
+            ),
+        )
+
+    def _log_skeleton(self, tick: int, skeleton: Skeleton | None) -> None:
+        if skeleton is None or self._camera is None:
+            return
+        self._at(tick, skeleton.t)
+        if not skeleton.tracked:
+            self.rec.log("world/person/skeleton", rr.Clear(recursive=True))
+            return
+        T = self._camera.T_world_camera
+        world = skeleton.positions @ T[:3, :3].T + T[:3, 3]
+        self.rec.log(
+            "world/person/skeleton/joints", rr.Points3D(world, radii=0.02, colors=_SKELETON_COLOR)
+        )
+        self.rec.log(
+            "world/person/skeleton/bones",
+            rr.LineStrips3D(world[_BONE_INDEX], colors=_SKELETON_COLOR, radii=0.006),
         )
 
     @staticmethod
     def blueprint() -> rrb.Blueprint:
         return rrb.Blueprint(
             rrb.Horizontal(
-                rrb.Spatial3DView(origin="world", name="cell"),
+                rrb.Vertical(
+                    rrb.Spatial3DView(origin="world", name="cell"),
+                    rrb.Spatial2DView(origin="world/camera/image", name="depth camera"),
+                    row_shares=[2, 1],
+                ),
                 rrb.Vertical(
                     rrb.TimeSeriesView(
                         origin="plots/joints/position", name="joint positions [rad]"
@@ -228,6 +372,7 @@ class RerunLogger:
                         origin="plots/joints/velocity", name="joint velocities [rad/s]"
                     ),
                     rrb.TimeSeriesView(origin="plots/joints/torque", name="motor torques [Nm]"),
+                    rrb.TimeSeriesView(origin="plots/truth", name="true distances [m]"),
                     rrb.TimeSeriesView(origin="plots/mode", name="mode"),
                 ),
                 rrb.TextLogView(origin="events", name="events"),

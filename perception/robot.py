@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -89,6 +90,58 @@ def _floats(value: Any, n: int, where: str) -> FloatArray:
     if not np.all(np.isfinite(array)) or np.any(array < 0):
         raise CollabError(f"{where}: expected non-negative finite numbers, got {value!r}")
     return array
+
+
+_AXES = {
+    "JointModelRX": (1.0, 0.0, 0.0),
+    "JointModelRY": (0.0, 1.0, 0.0),
+    "JointModelRZ": (0.0, 0.0, 1.0),
+}
+
+
+@numba.njit(cache=True)
+def _joint_poses(
+    q: FloatArray, parents: np.ndarray, placements: FloatArray, axes: FloatArray, out: FloatArray
+) -> None:  # pragma: no cover - compiled
+    """out[i] = pose of joint i in W for a tree of revolute joints (out[0], the universe, is I).
+
+    T_i = T_parent(i) X_i R(axis_i, q_i), with X_i the joint's fixed placement (Rodrigues).
+    """
+    for i in range(1, parents.shape[0]):
+        theta = q[i - 1]
+        c, s = np.cos(theta), np.sin(theta)
+        x, y, z = axes[i, 0], axes[i, 1], axes[i, 2]
+        C = 1.0 - c
+        R = np.array(
+            [
+                [c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+                [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+                [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
+            ]
+        )
+        P = out[parents[i]]
+        X = placements[i]
+        for r in range(3):
+            for k in range(3):
+                out[i, r, k] = (
+                    (P[r, 0] * X[0, 0] + P[r, 1] * X[1, 0] + P[r, 2] * X[2, 0]) * R[0, k]
+                    + (P[r, 0] * X[0, 1] + P[r, 1] * X[1, 1] + P[r, 2] * X[2, 1]) * R[1, k]
+                    + (P[r, 0] * X[0, 2] + P[r, 1] * X[1, 2] + P[r, 2] * X[2, 2]) * R[2, k]
+                )
+            out[i, r, 3] = P[r, 0] * X[0, 3] + P[r, 1] * X[1, 3] + P[r, 2] * X[2, 3] + P[r, 3]
+
+
+@numba.njit(cache=True)
+def _points_world(
+    poses: FloatArray, joints: np.ndarray, local: FloatArray, out: FloatArray
+) -> None:  # pragma: no cover - compiled
+    """out[n] = poses[joints[n]] applied to local[n] (points given in their joint's frame)."""
+    for n in range(joints.shape[0]):
+        T = poses[joints[n]]
+        for r in range(3):
+            out[n, r] = (
+                T[r, 0] * local[n, 0] + T[r, 1] * local[n, 1] + T[r, 2] * local[n, 2] + T[r, 3]
+            )
 
 
 class RobotModel:
@@ -221,6 +274,26 @@ class RobotModel:
         self._capsule_ends_joint = np.array(ends).reshape(len(self.capsules), 2, 3)
         self.capsule_radius = _readonly([c.radius_m for c in self.capsules])
 
+        # Compiled kinematics for what runs every control tick (capsules, control points), for
+        # chains of revolute joints about x, y or z (pinocchio does everything else).
+        shortnames = [model.joints[i].shortname() for i in range(1, model.njoints)]
+        self._fast = all(name in _AXES for name in shortnames) and model.nq == model.njoints - 1
+        self._parents = np.array(model.parents, dtype=np.int64)
+        self._placements = np.array(
+            [model.jointPlacements[i].homogeneous for i in range(model.njoints)]
+        )
+        self._axes = np.array(
+            [(0.0, 0.0, 1.0)] + [_AXES.get(n, (0.0, 0.0, 1.0)) for n in shortnames]
+        )
+        self._poses = np.zeros((model.njoints, 4, 4))
+        self._poses[0] = np.eye(4)
+        self._ends_joints = np.repeat(np.array(self._capsule_joint, dtype=np.int64), 2)
+        self._ends_local = self._capsule_ends_joint.reshape(-1, 3).copy()
+        self._cp_joints = np.array(
+            [model.frames[i].parentJoint for i in self._cp_ids], dtype=np.int64
+        )
+        self._cp_local = np.array([model.frames[i].placement.translation for i in self._cp_ids])
+
     def _link_name(self, name: Any, where: str) -> str:
         if not isinstance(name, str) or not self._model.existFrame(name):
             links = [f.name for f in self._model.frames if f.type == pin.FrameType.BODY]
@@ -269,6 +342,13 @@ class RobotModel:
     def control_point_positions(self, q: FloatArray) -> FloatArray:
         """(n, 3) positions of the control points in W [m]."""
         self._check_q(q)
+        if self._fast:
+            _joint_poses(
+                np.asarray(q, dtype=float), self._parents, self._placements, self._axes, self._poses
+            )
+            out = np.empty((len(self._cp_ids), 3))
+            _points_world(self._poses, self._cp_joints, self._cp_local, out)
+            return out
         pin.framesForwardKinematics(self._model, self._data, q)
         return np.array([self._data.oMf[i].translation for i in self._cp_ids])
 
@@ -303,11 +383,19 @@ class RobotModel:
     def capsules_world(self, q: FloatArray) -> CapsulesWorld:
         """The collision capsules at configuration q, in W."""
         self._check_q(q)
-        pin.forwardKinematics(self._model, self._data, q)
-        oMi = self._data.oMi
-        R = np.array([oMi[j].rotation for j in self._capsule_joint])
-        p = np.array([oMi[j].translation for j in self._capsule_joint])
-        ends = np.einsum("nij,nkj->nki", R, self._capsule_ends_joint) + p[:, None, :]
+        if self._fast:
+            _joint_poses(
+                np.asarray(q, dtype=float), self._parents, self._placements, self._axes, self._poses
+            )
+            flat = np.empty((len(self._ends_joints), 3))
+            _points_world(self._poses, self._ends_joints, self._ends_local, flat)
+            ends = flat.reshape(-1, 2, 3)
+        else:
+            pin.forwardKinematics(self._model, self._data, q)
+            oMi = self._data.oMi
+            R = np.array([oMi[j].rotation for j in self._capsule_joint])
+            p = np.array([oMi[j].translation for j in self._capsule_joint])
+            ends = np.einsum("nij,nkj->nki", R, self._capsule_ends_joint) + p[:, None, :]
         return CapsulesWorld(a=ends[:, 0], b=ends[:, 1], radius=np.array(self.capsule_radius))
 
     # --- dynamics -----------------------------------------------------------------------------

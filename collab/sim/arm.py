@@ -56,36 +56,43 @@ class SimulatedArm:
         self.period_s = period_s
         self._q = np.array(q0, dtype=float)
         self._dq = np.zeros(model.nq)
+        self._q.setflags(write=False)
+        self._dq.setflags(write=False)
         self.tau_motor = np.zeros(model.nq)  # [Nm] last applied (saturated) motor torque
         self.tau_external = np.zeros(model.nq)  # [Nm] last J^T F_ext
         self.end_stop_hits = 0
 
+    # Every step makes new state arrays and never writes into old ones, so q and dq can be
+    # handed out as they are: read-only snapshots that later steps leave alone.
+
     @property
     def q(self) -> FloatArray:
-        view = self._q.view()
-        view.setflags(write=False)
-        return view
+        return self._q
 
     @property
     def dq(self) -> FloatArray:
-        view = self._dq.view()
-        view.setflags(write=False)
-        return view
+        return self._dq
 
     def step(self, tau_motor: FloatArray, external: Sequence[PointForce] = ()) -> None:
         model = self.model
         self.tau_motor = np.clip(tau_motor, -model.tau_max, model.tau_max)
+        self.tau_motor.setflags(write=False)
+        tau = self.tau_motor + self.friction.torque(self._dq)
         tau_ext = np.zeros(model.nq)
         for force in external:
             J = model.point_jacobian(self._q, force.link, np.asarray(force.point_link_m))
             tau_ext += J.T @ np.asarray(force.force_world_n)
         self.tau_external = tau_ext
-        tau = self.tau_motor + self.friction.torque(self._dq) + tau_ext
+        if external:
+            tau += tau_ext
         ddq = model.forward_dynamics(self._q, self._dq, tau)
-        self._dq += ddq * self.period_s
-        self._q += self._dq * self.period_s
-        below, above = self._q < model.q_min, self._q > model.q_max
-        if np.any(below | above):
+        dq = self._dq + ddq * self.period_s
+        q = self._q + dq * self.period_s
+        if np.any(q < model.q_min) or np.any(q > model.q_max):
             self.end_stop_hits += 1
-            self._q = np.clip(self._q, model.q_min, model.q_max)
-            self._dq[below | above] = 0.0
+            stopped = (q < model.q_min) | (q > model.q_max)
+            q = np.clip(q, model.q_min, model.q_max)
+            dq[stopped] = 0.0
+        q.setflags(write=False)
+        dq.setflags(write=False)
+        self._q, self._dq = q, dq

@@ -1,46 +1,236 @@
-"""The simulated cell as a source of observations and a sink of joint references."""
+"""The simulated cell as a source of observations and a sink of joint references.
+
+Each control tick: `read` reports the arm's joint state and, when due, a depth frame and a
+skeleton; `command` applies the joint controller's torque and the person's contact forces and
+integrates the arm one step. The ground truth (true distances, contacts) is kept in `truth`
+for logging and evaluation; perception and control never see it.
+"""
 
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from behaviours.command import JointReference
 from collab.config import SessionConfig
 from collab.sim.arm import Friction, PointForce, SimulatedArm
+from collab.sim.body import PART_NAMES
+from collab.sim.contact_physics import body_contacts, reach_gap
 from collab.sim.controller import ComputedTorqueController
+from collab.sim.depth_camera import SimulatedDepthCamera
+from collab.sim.person import Person, build_person
+from collab.sim.scene import PERSON, ROBOT, scene_camera, static_scene
+from collab.sim.tracker import SimulatedSkeletonTracker
 from collab.sources import Observation
+from perception.camera import DepthFrame
+from perception.geometry import Primitives
 from perception.robot import JointState, RobotModel
+from perception.skeleton import Skeleton
 
 FloatArray = np.ndarray
 
+REACH_CENTRE = np.array([0.0, 0.0, 0.31])  # [m] the shoulder: every part of the arm is within
+REACH_M = 1.2  # [m] of it (0.4 + 0.39 + 0.178 m of links and tool, plus the capsule radii)
+FINE_GAP_M = 0.3  # [m] closer than this to the reach sphere, contact is checked every tick
+
+
+@dataclass(frozen=True, kw_only=True)
+class ContactTruth:
+    link: str
+    point_world: FloatArray  # [m]
+    force_world: FloatArray  # [N] on the robot
+    part: str  # the body part pushing
+
+
+@dataclass(kw_only=True)
+class GroundTruth:
+    """What the simulator knows and the robot does not, at the last tick and over the run."""
+
+    distance_m: float = math.inf  # least robot-body surface distance now (< 0: overlap)
+    cp_distance_m: FloatArray = field(default_factory=lambda: np.full(0, math.inf))
+    contacts: tuple[ContactTruth, ...] = ()
+    person_joints: FloatArray | None = None  # (20, 3) true joints in W now
+    person_capsules: FloatArray | None = None  # (17, 7) body capsules in W now
+    min_distance_m: float = math.inf  # over the run
+    collision_ticks: int = 0  # ticks with any contact
+    depth_frames: int = 0
+
 
 class SimulatedCell:
-    """The true arm under its joint controller. `read` observes, `command` steps the physics."""
+    """The true arm under its joint controller, the person, the camera and the tracker."""
 
     def __init__(
         self,
         *,
         arm: SimulatedArm,
         controller: ComputedTorqueController,
+        person: Person | None = None,
+        camera: SimulatedDepthCamera | None = None,
+        tracker: SimulatedSkeletonTracker | None = None,
+        config: SessionConfig | None = None,
     ) -> None:
         self.arm = arm
         self.controller = controller
-        self.external_forces: tuple[PointForce, ...] = ()
+        self.person = person
+        self.camera = camera
+        self.tracker = tracker
+        config = config or SessionConfig()
+        self.period_s = arm.period_s
+        self.camera_period_s = 1.0 / config.camera.rate_hz
+        self.tracker_period_s = 1.0 / config.tracker.rate_hz
+        self.body_period_s = 1.0 / config.contact.body_rate_hz
+        self.stiffness = config.contact.stiffness_n_m
+        self.damping = config.contact.damping_n_s_m
+        self.scripted_forces: tuple[PointForce, ...] = ()  # added to the person's contact forces
+        self.external_forces: tuple[PointForce, ...] = ()  # what the arm got at the last step
+        self.truth = GroundTruth()
         self.max_tracking_error_rad = 0.0
+        robot = arm.model
+        n, m, k = len(robot.capsules), len(PART_NAMES), len(robot.control_points)
+        self._previous = np.zeros((n, m))
+        self._forces = np.zeros((n, 3))
+        self._points = np.zeros((n, 3))
+        self._parts = np.full(n, -1, dtype=np.int64)
+        self._cp_distance = np.full(k, math.inf)
+        self._cp_radius = np.array(robot.control_point_radius)
+        self._samples: dict[int, tuple[FloatArray, FloatArray] | None] = {}
+        self._person_cache: tuple[float, tuple[FloatArray, FloatArray] | None] = (-1.0, None)
+        self._next_frame_t = 0.0
+        self._next_skeleton_t = 0.0
+        self._t = 0.0  # [s] of the last observation: the step `command` makes starts there
+        self._steps = 0
+        self._body_every = max(1, round(self.body_period_s / self.period_s))
+
+    # --- the person, sampled at the body rate and interpolated --------------------------------
+
+    def _sample(self, index: int) -> tuple[FloatArray, FloatArray] | None:
+        if index not in self._samples:
+            assert self.person is not None
+            self._samples = {i: c for i, c in self._samples.items() if i >= index - 1}
+            joints = self.person.joints(index * self.body_period_s)
+            self._samples[index] = (
+                None if joints is None else (joints, self.person.capsules(joints))
+            )
+        return self._samples[index]
+
+    def _person_at(self, t: float) -> tuple[FloatArray, FloatArray] | None:
+        """(joints, capsules) of the person at t, or None when nobody is there."""
+        if self.person is None:
+            return None
+        if self._person_cache[0] == t:
+            return self._person_cache[1]
+        index = math.floor(t / self.body_period_s + 1e-9)
+        a, b = self._sample(index), self._sample(index + 1)
+        value = None
+        if a is not None and b is not None:
+            # Capsules are linear in the joints, so they interpolate like the joints.
+            f = t / self.body_period_s - index
+            value = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
+        self._person_cache = (t, value)
+        return value
+
+    # --- source --------------------------------------------------------------------------------
 
     def read(self, tick: int, t: float) -> Observation:
+        self._t = t
         joints = JointState(
-            q=self.arm.q.copy(), dq=self.arm.dq.copy(), tau=self.arm.tau_motor.copy()
-        )
-        return Observation(t=t, tick=tick, joints=joints)
+            q=self.arm.q, dq=self.arm.dq, tau=self.arm.tau_motor
+        )  # read-only snapshots
+        person = self._person_at(t)
+        depth: DepthFrame | None = None
+        skeleton: Skeleton | None = None
+        if self.camera is not None and t >= self._next_frame_t - 1e-9:
+            self._next_frame_t += self.camera_period_s
+            depth = self.camera.capture(t, self.moving_primitives(person))
+            self.truth.depth_frames += 1
+        if self.tracker is not None and t >= self._next_skeleton_t - 1e-9:
+            self._next_skeleton_t += self.tracker_period_s
+            ideal, labels = (self.camera.ideal, self.camera.labels) if self.camera else (None, None)
+            skeleton = self.tracker.observe(t, None if person is None else person[0], ideal, labels)
+        return Observation(t=t, tick=tick, joints=joints, depth=depth, skeleton=skeleton)
+
+    def moving_primitives(self, person: tuple[FloatArray, FloatArray] | None) -> Primitives:
+        caps = self.arm.model.capsules_world(self.arm.q)
+        robot = np.concatenate([caps.a, caps.b, caps.radius[:, None]], axis=1)
+        labels = [np.full(len(robot), ROBOT, dtype=np.int32)]
+        capsules = [robot]
+        if person is not None:
+            capsules.append(person[1])
+            labels.append(np.full(len(person[1]), PERSON, dtype=np.int32))
+        empty = Primitives.empty()
+        return Primitives(
+            spheres=empty.spheres, sphere_labels=empty.sphere_labels,
+            capsules=np.concatenate(capsules), capsule_labels=np.concatenate(labels),
+            cylinders=empty.cylinders, cylinder_labels=empty.cylinder_labels,
+            boxes=empty.boxes, box_labels=empty.box_labels,
+            planes=empty.planes, plane_labels=empty.plane_labels,
+        )  # fmt: skip
+
+    # --- sink ----------------------------------------------------------------------------------
 
     def command(self, reference: JointReference) -> None:
         q, dq = self.arm.q, self.arm.dq
         self.max_tracking_error_rad = max(
             self.max_tracking_error_rad, float(np.max(np.abs(reference.q - q)))
         )
+        forces = self._contact_forces(self._t, refresh=self._steps % self._body_every == 0)
+        self._steps += 1
+        self.external_forces = (*forces, *self.scripted_forces)
         tau = self.controller.torque(reference, q, dq)
         self.arm.step(tau, self.external_forces)
+
+    def _contact_forces(self, t: float, *, refresh: bool) -> tuple[PointForce, ...]:
+        truth = self.truth
+        person = self._person_at(t)
+        truth.contacts = ()
+        if person is None:
+            truth.person_joints = truth.person_capsules = None
+            truth.distance_m = math.inf
+            truth.cp_distance_m = np.full(len(self._cp_distance), math.inf)
+            self._previous[:] = 0.0
+            return ()
+        joints, body = person
+        truth.person_joints, truth.person_capsules = joints, body
+        if not refresh and reach_gap(body, REACH_CENTRE, REACH_M) > FINE_GAP_M:
+            return ()  # far from the arm: distances are refreshed at the body rate only
+        robot = self.arm.model
+        q = self.arm.q
+        caps = robot.capsules_world(q)
+        capsules = np.concatenate([caps.a, caps.b, caps.radius[:, None]], axis=1)
+        least = body_contacts(
+            capsules, body, robot.control_point_positions(q), self._cp_radius,
+            self.stiffness, self.damping, self._previous, self.period_s,
+            self._forces, self._points, self._parts, self._cp_distance,
+        )  # fmt: skip
+        truth.distance_m = least
+        truth.cp_distance_m = self._cp_distance.copy()
+        truth.min_distance_m = min(truth.min_distance_m, max(least, 0.0))
+        active = np.nonzero(self._parts >= 0)[0]
+        if len(active) == 0:
+            return ()
+        truth.collision_ticks += 1
+        contacts, forces = [], []
+        for i in active:
+            link = robot.capsules[i].link
+            point, force = self._points[i].copy(), self._forces[i].copy()
+            contacts.append(
+                ContactTruth(
+                    link=link, point_world=point, force_world=force, part=PART_NAMES[self._parts[i]]
+                )
+            )
+            T = robot.link_pose(q, link)
+            local = T[:3, :3].T @ (point - T[:3, 3])
+            forces.append(
+                PointForce(
+                    link=link,
+                    point_link_m=(local[0], local[1], local[2]),
+                    force_world_n=(force[0], force[1], force[2]),
+                )
+            )
+        truth.contacts = tuple(contacts)
+        return tuple(forces)
 
 
 def true_arm_model(
@@ -52,8 +242,13 @@ def true_arm_model(
 
 
 def build_cell(
-    config: SessionConfig, *, nominal: RobotModel, q0: FloatArray, rng: np.random.Generator
+    config: SessionConfig,
+    *,
+    nominal: RobotModel,
+    q0: FloatArray,
+    rng: np.random.Generator,
 ) -> SimulatedCell:
+    """The scenario's cell: the arm, and the person, the camera and the tracker when enabled."""
     true_model = true_arm_model(nominal, mass_error=config.sim.mass_error, rng=rng)
     friction = Friction(
         viscous_nm_s_rad=config.sim.viscous_friction_nm_s_rad,
@@ -63,4 +258,20 @@ def build_cell(
     controller = ComputedTorqueController(
         model=nominal, stiffness_1_s2=config.sim.stiffness_1_s2, damping_1_s=config.sim.damping_1_s
     )
-    return SimulatedCell(arm=arm, controller=controller)
+    floor_z = -config.scene.table_height_m
+    person = build_person(config.human, floor_z=floor_z)
+    camera = tracker = None
+    if config.camera.enabled:
+        view = scene_camera(config.camera)
+        camera = SimulatedDepthCamera(
+            camera=view, static_scene=static_scene(config.scene),
+            rng=np.random.default_rng(rng.integers(2**63)),
+            noise=config.camera.noise, baseline_m=config.camera.baseline_m,
+        )  # fmt: skip
+        if person is not None:
+            tracker = SimulatedSkeletonTracker(
+                camera=view, config=config.tracker, rng=np.random.default_rng(rng.integers(2**63))
+            )
+    return SimulatedCell(
+        arm=arm, controller=controller, person=person, camera=camera, tracker=tracker, config=config
+    )

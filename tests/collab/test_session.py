@@ -10,7 +10,7 @@ from collab.config import ScriptedEvent, load_session_config
 from collab.session import NullLogger, Session, TickRecord, build_simulated_session
 
 
-def run(config_name: str = "default", **overrides: float) -> tuple[Session, dict]:
+def run(config_name: str = "pick_and_place", **overrides: float) -> tuple[Session, dict]:
     config = load_session_config(config_name).with_overrides(**overrides)
     session = build_simulated_session(config)
     summary = session.run().to_json_dict()
@@ -43,7 +43,7 @@ def test_the_pick_and_place_cycle_goes_round() -> None:
 
 
 def test_the_tool_reaches_every_waypoint() -> None:
-    config = load_session_config().with_overrides(duration_s=12.0)
+    config = load_session_config("pick_and_place").with_overrides(duration_s=12.0)
     session = build_simulated_session(config)
     reached: list[str] = []
 
@@ -78,7 +78,7 @@ def test_scripted_stop_and_resume_switch_modes_and_the_arm_rests_while_stopped()
 
 
 def test_an_event_the_mode_ignores_is_not_a_transition() -> None:
-    base = load_session_config().with_overrides(duration_s=1.0)
+    base = load_session_config("pick_and_place").with_overrides(duration_s=1.0)
     config = dataclasses.replace(base, events=(ScriptedEvent(t_s=0.5, event="resume"),))
     summary = build_simulated_session(config).run().to_json_dict()
     assert [m["mode"] for m in summary["modes"]] == ["coexistence"]

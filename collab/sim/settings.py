@@ -1,0 +1,135 @@
+"""Config sections of the simulated cell: the scene, the depth camera, the person, the tracker."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from collab.checks import require
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneConfig:
+    """The static cell: a table (the robot mounted on its top, at the world origin), the floor
+    under it and a wall behind the robot."""
+
+    table_min_m: tuple[float, ...] = (-0.3, -0.7)  # [m] x, y of the table top's near corner
+    table_max_m: tuple[float, ...] = (0.9, 0.7)  # [m] x, y of the far corner
+    table_height_m: float = 0.75  # [m] the floor is this far below the table top (z = 0)
+    wall_x_m: float = -1.2  # [m] the back wall is the plane x = wall_x_m
+
+    def __post_init__(self) -> None:
+        require(
+            len(self.table_min_m) == 2 and len(self.table_max_m) == 2, "table corners need x, y [m]"
+        )
+        require(
+            all(a < b for a, b in zip(self.table_min_m, self.table_max_m, strict=True)),
+            "table_min_m must be below table_max_m in x and y",
+        )
+        require(self.table_height_m > 0, "table_height_m must be > 0 [m]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraConfig:
+    """A Kinect v1-like depth camera looking at the cell."""
+
+    enabled: bool = True
+    position_m: tuple[float, ...] = (2.2, -2.0, 1.3)  # [m] in W, about 2.9 m from the target
+    target_m: tuple[float, ...] = (0.6, 0.1, 0.05)  # [m] the point at the image centre
+    rate_hz: float = 30.0  # [Hz]
+    width: int = 640  # [px]
+    height: int = 480  # [px]
+    focal_px: float = 525.0  # [px] fx = fy
+    min_range_m: float = 0.5  # [m]
+    max_range_m: float = 4.5  # [m]
+    noise: bool = True  # axial noise, 1 mm quantisation, shadows (Nguyen et al. 2012)
+    baseline_m: float = 0.075  # [m] projector-camera baseline (shadow width)
+
+    def __post_init__(self) -> None:
+        require(
+            len(self.position_m) == 3 and len(self.target_m) == 3, "camera points need x, y, z [m]"
+        )
+        require(0 < self.rate_hz <= 120, "camera rate_hz must be in (0, 120] [Hz]")
+        require(self.width >= 8 and self.height >= 8, "camera image must be at least 8 x 8 px")
+        require(self.focal_px > 0, "camera focal_px must be > 0 [px]")
+        require(0 < self.min_range_m < self.max_range_m, "camera range needs 0 < min < max [m]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotionConfig:
+    """One step of a procedural motion (see collab/sim/motions.py for the kinds)."""
+
+    kind: str  # stand | walk | turn | reach | retract | sway
+    duration_s: float = 0.0  # [s] stand, sway; reach/retract: hold at the end for this long
+    to_m: tuple[float, ...] = ()  # [m] walk: (x, y) on the floor; reach: (x, y, z) in W
+    yaw_deg: float = 0.0  # [deg] turn: the heading to turn to (0: facing +x of W)
+    speed_m_s: float = 0.0  # [m/s] walk, reach, retract; 0 means the kind's default
+    hand: str = "right"  # reach, retract: "left" or "right"
+    amplitude_m: float = 0.02  # [m] sway
+
+    def __post_init__(self) -> None:
+        kinds = ("stand", "walk", "turn", "reach", "retract", "sway")
+        require(self.kind in kinds, f"motion kind {self.kind!r}: valid: {', '.join(kinds)}")
+        require(self.duration_s >= 0 and self.speed_m_s >= 0, f"{self.kind}: times and speeds >= 0")
+        require(self.hand in ("left", "right"), f"{self.kind}: hand must be 'left' or 'right'")
+        if self.kind == "walk":
+            require(len(self.to_m) == 2, "walk needs to_m = [x, y] [m] on the floor")
+        if self.kind == "reach":
+            require(len(self.to_m) == 3, "reach needs to_m = [x, y, z] [m] in W")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HumanConfig:
+    """The person: a body hung on a Kinect skeleton, moved by a track or by procedural motions."""
+
+    enabled: bool = False
+    height_m: float = 1.75  # [m] body height (procedural motions; a track brings its own)
+    start_m: tuple[float, ...] = (2.5, 1.2)  # [m] x, y on the floor where the person starts
+    start_yaw_deg: float = 180.0  # [deg] heading at the start (180: facing -x, the robot)
+    motions: tuple[MotionConfig, ...] = ()
+    track: str = ""  # a skeleton CSV (Kinect or the recording format); replaces motions
+    track_position_m: tuple[float, ...] = (0.0, 0.0, 0.0)  # [m] where the track's origin goes in W
+    track_yaw_deg: float = 0.0  # [deg] turn of the track about z of W
+    track_time_offset_s: float = 0.0  # [s] track time shown at session time 0
+    track_loop: bool = True
+
+    def __post_init__(self) -> None:
+        require(1.0 <= self.height_m <= 2.2, "human height_m must be in [1.0, 2.2] [m]")
+        require(len(self.start_m) == 2, "human start_m needs x, y [m]")
+        require(len(self.track_position_m) == 3, "human track_position_m needs x, y, z [m]")
+        require(math.isfinite(self.start_yaw_deg), "human start_yaw_deg must be finite")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrackerConfig:
+    """The simulated skeleton tracker (Kinect-like)."""
+
+    rate_hz: float = 30.0  # [Hz]
+    noise_m: float = 0.015  # [m] joint position noise, standard deviation
+    dropout_rate_hz: float = 0.05  # [1/s] how often tracking is lost for a moment
+    dropout_s: float = 0.3  # [s] how long it stays lost
+
+    def __post_init__(self) -> None:
+        require(0 < self.rate_hz <= 120, "tracker rate_hz must be in (0, 120] [Hz]")
+        require(
+            self.noise_m >= 0 and self.dropout_rate_hz >= 0 and self.dropout_s >= 0,
+            "tracker values >= 0",
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class ContactConfig:
+    """Penalty contact between the person's body and the robot's capsules."""
+
+    stiffness_n_m: float = 3000.0  # [N/m] a soft hand (2-5 kN/m)
+    damping_n_s_m: float = 30.0  # [N s/m]
+    body_rate_hz: float = (
+        100.0  # [Hz] the person's pose is sampled at this rate, interpolated between
+    )
+
+    def __post_init__(self) -> None:
+        require(
+            self.stiffness_n_m > 0 and self.damping_n_s_m >= 0,
+            "contact stiffness > 0, damping >= 0",
+        )
+        require(10 <= self.body_rate_hz <= 1000, "contact body_rate_hz must be in [10, 1000] [Hz]")
