@@ -20,6 +20,9 @@ COMMAND_MODULES: tuple[str, ...] = ("collab.snapshot",)
 #: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.
 EVAL_MODULES: tuple[str, ...] = ()
 
+#: `collab bench NAME`: modules of the same shape as the eval suites.
+BENCH_MODULES: tuple[str, ...] = ("collab.benchmarks.depth",)
+
 
 def _positive_float(text: str) -> float:
     try:
@@ -101,15 +104,18 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_eval(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    evaluate = subparsers.add_parser(
-        "eval",
-        help="run an evaluation suite and print its results",
-        description="Evaluation suites: each prints a table, or JSON with --json.",
-    )
-    suites = evaluate.add_subparsers(dest="suite", metavar="SUITE", required=True)
-    for name in EVAL_MODULES:
-        module = importlib.import_module(name)
+def _add_group(
+    subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
+    name: str,
+    modules: tuple[str, ...],
+    *,
+    help: str,
+    description: str,
+) -> None:
+    group = subparsers.add_parser(name, help=help, description=description)
+    suites = group.add_subparsers(dest="suite", metavar="NAME", required=True)
+    for module_name in modules:
+        module = importlib.import_module(module_name)
         suite = suites.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(suite)
         suite.set_defaults(handler=module.run)
@@ -123,7 +129,17 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     _add_run(subparsers)
     if EVAL_MODULES:
-        _add_eval(subparsers)
+        _add_group(
+            subparsers, "eval", EVAL_MODULES,
+            help="run an evaluation suite and print its results",
+            description="Evaluation suites: each prints a table, or JSON with --json.",
+        )  # fmt: skip
+    if BENCH_MODULES:
+        _add_group(
+            subparsers, "bench", BENCH_MODULES,
+            help="run a benchmark (on one core: taskset -c 0 collab bench ...)",
+            description="Benchmarks: each compares implementations in one run and prints a table.",
+        )  # fmt: skip
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(subparsers)
     return parser

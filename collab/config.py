@@ -102,6 +102,43 @@ class VizConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class PerceptionConfig:
+    """Depth-space perception (docs/depth-space.md)."""
+
+    rho_m: float = 0.4  # [m] radius of the region of surveillance
+    alpha: float = 6.0  # [-] steepness of the repulsive magnitude
+    v_max_m_s: float = 0.3  # [m/s] largest repulsive velocity
+    frustum: bool = False  # pixels as frusta (JINT 2015)
+    margin_m: float = 0.04  # [m] robot self-filter growth
+    margin_px: float = 2.0  # [px] robot self-filter growth
+    min_blob_px: int = 30  # [px] obstacle specks smaller than this are noise
+    no_reading: str = "ignore"  # "ignore" or "occupied" (at the near range)
+    k_sigma: float = 4.0  # [-] foreground must be this many noise sigmas nearer than background
+    background: str = "rendered"  # "rendered" from the known scene, or "learned" at the start
+    learn_s: float = 1.0  # [s] frames the learned background is made of
+    dV_R_max: float = 1.0  # [m/s^2] pivot method: the rate of half the largest turn
+    pivot_c: float = 6.0  # [-] pivot method: steepness
+
+    def __post_init__(self) -> None:
+        _check(
+            self.rho_m > 0 and self.alpha > 0 and self.v_max_m_s >= 0, "perception rho_m, alpha > 0"
+        )
+        _check(
+            self.no_reading in ("ignore", "occupied"),
+            "perception no_reading: 'ignore' or 'occupied'",
+        )
+        _check(
+            self.background in ("rendered", "learned"),
+            "perception background: 'rendered' or 'learned'",
+        )
+        _check(self.learn_s > 0 and self.k_sigma > 0, "perception learn_s and k_sigma must be > 0")
+        _check(
+            self.margin_m >= 0 and self.margin_px >= 0 and self.min_blob_px >= 1,
+            "perception margins >= 0",
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
 class ScriptedEvent:
     """An event fired at a given time, as if a person or a sensor had raised it."""
 
@@ -129,6 +166,7 @@ class SessionConfig:
     human: HumanConfig = field(default_factory=HumanConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
     events: tuple[ScriptedEvent, ...] = ()
 
     def __post_init__(self) -> None:

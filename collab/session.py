@@ -22,10 +22,15 @@ from behaviours.percepts import Percepts
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from collab.config import SessionConfig
 from collab.modes import Event, Mode, ModeChange, ModeMachine
+from collab.perception_stack import PerceptionStack
 from collab.sim.cell import GroundTruth, SimulatedCell, build_cell
+from collab.sim.scene import static_scene
 from collab.sources import Observation, Sink, Source
+from perception.background import BackgroundModel
+from perception.depth_perception import DepthPercept
 from perception.errors import CollabError
 from perception.models import MODELS_DIR
+from perception.render import render_depth
 from perception.robot import RobotModel
 
 FloatArray = np.ndarray
@@ -43,6 +48,7 @@ class TickRecord:
     command: TaskCommand
     mode: Mode
     truth: GroundTruth | None = None  # the simulator's ground truth, when the source has one
+    depth: DepthPercept | None = None  # the depth percept made at this tick, if a frame came
 
 
 class Logger(Protocol):
@@ -115,6 +121,7 @@ class Session:
         behaviours: Mapping[Mode, Behaviour],
         task: PickAndPlace,
         logger: Logger,
+        perception: PerceptionStack,
         cell: SimulatedCell | None = None,
     ) -> None:
         missing = [m.value for m in Mode if m not in behaviours]
@@ -128,6 +135,7 @@ class Session:
         self.behaviours = behaviours
         self.task = task
         self.logger = logger
+        self.perception = perception
         self.cell = cell
         self.machine = ModeMachine()
         self._pending_events = sorted(config.events, key=lambda e: e.t_s)
@@ -149,12 +157,15 @@ class Session:
             for tick in range(n_ticks):
                 t = tick * period
                 observation = self.source.read(tick, t)
+                previous_depth = self.perception.depth
+                self.perception.update(observation)
                 reference = self.safety.reference
                 percepts = Percepts(
                     t=t,
                     joints=observation.joints,
                     reference=reference,
                     tool_pose=self.robot.tool_pose(reference.q),
+                    depth=self.perception.depth,
                 )
                 if not initialised:
                     behaviour.initialise(percepts)
@@ -185,6 +196,9 @@ class Session:
                         command=command,
                         mode=self.machine.mode,
                         truth=self.cell.truth if self.cell else None,
+                        depth=self.perception.depth
+                        if self.perception.depth is not previous_depth
+                        else None,
                     )
                 )
                 ticks_done = tick + 1
@@ -278,6 +292,17 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
         Mode.FAULT: Hold("fault"),
     }
     safety = SafetyFilter(robot=robot, q0=q0, period_s=config.period_s)
+    background = None
+    if cell.camera is not None and config.perception.background == "rendered":
+        k = cell.camera.camera.intrinsics
+        ideal, _ = render_depth(cell.camera.camera, static_scene(config.scene))
+        background = BackgroundModel.rendered(
+            ideal,
+            min_range_m=k.min_range_m,
+            max_range_m=k.max_range_m,
+            k_sigma=config.perception.k_sigma,
+        )
+    perception = PerceptionStack(robot=robot, config=config.perception, background=background)
     return Session(
         config=config,
         robot=robot,
@@ -287,5 +312,6 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
         behaviours=behaviours,
         task=task,
         logger=logger or NullLogger(),
+        perception=perception,
         cell=cell,
     )

@@ -58,13 +58,20 @@ class Camera:
     intrinsics: Intrinsics
     T_world_camera: FloatArray  # 4x4
 
-    @property
-    def T_camera_world(self) -> FloatArray:
-        R, p = self.T_world_camera[:3, :3], self.T_world_camera[:3, 3]
+    def __post_init__(self) -> None:
+        T_world_camera = np.array(self.T_world_camera, dtype=float)
+        T_world_camera.setflags(write=False)
+        R, p = T_world_camera[:3, :3], T_world_camera[:3, 3]
         T = np.eye(4)
         T[:3, :3] = R.T
         T[:3, 3] = -R.T @ p
-        return T
+        T.setflags(write=False)
+        object.__setattr__(self, "T_world_camera", T_world_camera)
+        object.__setattr__(self, "_T_camera_world", T)
+
+    @property
+    def T_camera_world(self) -> FloatArray:
+        return self._T_camera_world  # type: ignore[no-any-return, attr-defined]
 
     def to_camera(self, points_world: FloatArray) -> FloatArray:
         """(n, 3) world points in the camera frame."""

@@ -428,6 +428,35 @@ def render_depth(
     return depth, labels
 
 
+@numba.njit(cache=True)
+def capsules_window(
+    rows: FloatArray, fx: float, fy: float, cx: float, cy: float, w: int, h: int
+) -> tuple[int, int, int, int]:  # pragma: no cover - compiled
+    """The union of the capsules' windows (camera frame): [u0, u1) x [v0, v1), empty if none."""
+    u0, u1, v0, v1 = w, 0, h, 0
+    for i in range(rows.shape[0]):
+        a0, a1, a2, a3 = _capsule_window(rows[i], fx, fy, cx, cy, w, h)
+        u0, u1, v0, v1 = min(u0, a0), max(u1, a1), min(v0, a2), max(v1, a3)
+    return u0, u1, v0, v1
+
+
+def render_capsules_into(
+    depth: FloatArray, labels: IntArray, camera: Camera, capsules_world: FloatArray, label: int
+) -> tuple[int, int, int, int]:
+    """Draw capsules (world frame, rows a, b, radius) into existing buffers, z-buffered; returns
+    the window they can have touched, so a caller reusing the buffers can reset just that."""
+    k = camera.intrinsics
+    T = camera.T_camera_world
+    rows = np.empty_like(capsules_world, dtype=np.float64)
+    rows[:, 0:3] = capsules_world[:, 0:3] @ T[:3, :3].T + T[:3, 3]
+    rows[:, 3:6] = capsules_world[:, 3:6] @ T[:3, :3].T + T[:3, 3]
+    rows[:, 6] = capsules_world[:, 6]
+    _render_capsules(
+        rows, np.full(len(rows), label, dtype=np.int32), depth, labels, k.fx, k.fy, k.cx, k.cy
+    )
+    return capsules_window(rows, k.fx, k.fy, k.cx, k.cy, k.width, k.height)
+
+
 def _reference_hit(kind: int, d: tuple[float, float, float], r: FloatArray) -> float:
     """One ray against one primitive, for the reference renderer (the compiled routines, called
     as plain Python; capsules as the union of the finite cylinder's side and the two end balls,

@@ -1,0 +1,119 @@
+"""One depth frame to a depth percept: self-filter, background, obstacles, distances, repulsion.
+
+Per frame: the robot's grown depth image at the measured joint state, the obstacle image
+(foreground, not the robot, no specks), the obstacle rows, then for every control point the
+depth-space distance, nearest obstacle point, count within rho and repulsive vector (camera frame,
+turned into the world frame), and the pivoted repulsive vector for moving obstacles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from perception.background import BackgroundModel
+from perception.camera import Camera, DepthFrame
+from perception.depth_space import DepthSpaceParams, ObstacleRows, distances_fast
+from perception.obstacle_velocity import PivotFilter
+from perception.obstacles import ObstacleFinder
+from perception.robot import RobotModel
+from perception.selffilter import RobotSelfFilter
+
+FloatArray = np.ndarray
+IntArray = np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class DepthPerceptionConfig:
+    space: DepthSpaceParams = field(default_factory=DepthSpaceParams)
+    margin_m: float = 0.04  # [m] self-filter growth
+    margin_px: float = 2.0  # [px] self-filter growth
+    min_blob_px: int = 30  # [px] smaller obstacle specks are noise
+    no_reading: str = "ignore"  # or "occupied"
+    dV_R_max: float = 1.0  # [m/s^2] pivot method
+    pivot_c: float = 6.0  # [-] pivot method
+    pivot_smoothing_s: float = 0.1  # [s]
+
+
+@dataclass(frozen=True, kw_only=True)
+class DepthPercept:
+    """What one depth frame says about the obstacles around each control point (rows), in W."""
+
+    t: float  # [s] of the frame
+    distance: FloatArray  # [m] (n,) depth-space distance less the point's radius; inf: none near
+    nearest: FloatArray  # [m] (n, 3) nearest obstacle point in W (NaN when none)
+    count: IntArray  # (n,) obstacle points within rho
+    repulsive: FloatArray  # [m/s] (n, 3) repulsive vector in W
+    repulsive_pivot: FloatArray  # [m/s] (n, 3) the same, turned by the pivot method
+    obstacle_pixels: int  # obstacle pixels in the frame
+    obstacles: ObstacleRows = field(repr=False)  # the obstacle pixels (`.to_image()` to draw them)
+
+
+class DepthPerception:
+    def __init__(
+        self,
+        *,
+        camera: Camera,
+        robot: RobotModel,
+        background: BackgroundModel,
+        config: DepthPerceptionConfig | None = None,
+    ) -> None:
+        self.camera = camera
+        self.robot = robot
+        self.background = background
+        self.config = config or DepthPerceptionConfig()
+        self.self_filter = RobotSelfFilter(
+            camera=camera,
+            robot=robot,
+            margin_m=self.config.margin_m,
+            margin_px=self.config.margin_px,
+        )
+        self.pivot = PivotFilter(
+            len(robot.control_points),
+            dV_R_max=self.config.dV_R_max,
+            c=self.config.pivot_c,
+            smoothing_s=self.config.pivot_smoothing_s,
+        )
+        self.radii = np.array(robot.control_point_radius)
+        k = camera.intrinsics
+        self._background = background.threshold.astype(np.float64)
+        self._threshold = self._background.copy()
+        self._window = (0, 0, 0, 0)
+        self.finder = ObstacleFinder(
+            width=k.width, height=k.height, min_blob_px=self.config.min_blob_px,
+            no_reading=self.config.no_reading, near_range_m=k.min_range_m,
+        )  # fmt: skip
+
+    def obstacles(self, frame: DepthFrame, q: FloatArray) -> ObstacleRows:
+        """The frame's obstacle pixels for the robot at joint state q."""
+        # The threshold a reading must beat: the background's, lowered to the robot's grown surface
+        # where the robot is; only the window the robot covered last frame is restored.
+        u0, u1, v0, v1 = self._window
+        self._threshold[v0:v1, u0:u1] = self._background[v0:v1, u0:u1]
+        self._window = self.self_filter.draw_into(self._threshold, q)
+        return self.finder.find(
+            frame.depth, threshold=self._threshold, background_threshold=self._background
+        )
+
+    def update(self, frame: DepthFrame, q: FloatArray) -> DepthPercept:
+        k = self.camera.intrinsics
+        rows = self.obstacles(frame, q)
+        points = self.camera.to_camera(self.robot.control_point_positions(q))
+        result = distances_fast(
+            rows, (k.width, k.height), points, self.radii,
+            fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, params=self.config.space,
+        )  # fmt: skip
+        R = self.camera.T_world_camera[:3, :3]
+        nearest = result.nearest @ R.T + self.camera.T_world_camera[:3, 3]
+        repulsive = result.repulsive @ R.T
+        return DepthPercept(
+            t=frame.t,
+            distance=result.distance,
+            nearest=nearest,
+            count=result.count,
+            repulsive=repulsive,
+            repulsive_pivot=self.pivot.update(frame.t, repulsive),
+            obstacle_pixels=len(rows.columns),
+            obstacles=rows,
+        )

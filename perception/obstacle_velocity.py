@@ -1,0 +1,83 @@
+"""Obstacle velocity in the repulsion: the "pivot" method of the seed.
+
+With a = dV_R/dt / ||dV_R/dt|| and r = V_R / ||V_R||, beta = arccos(a . r). If beta < pi/2 (the
+repulsive vector is turning towards where it is going), with n = a x r and v = (n x a) / ||n x a||,
+
+    gamma = beta + (beta - pi/2) / (1 + exp(-(||dV_R/dt|| (2 / dV_R_max) - 1) c)),
+    V_R_pivot = ||V_R|| (cos(gamma) a + sin(gamma) v),
+
+else V_R_pivot = V_R. gamma lies between beta and 2 beta - pi/2: the faster the repulsive vector
+changes, the more it is turned towards its change, anticipating a moving obstacle.
+
+The depth frames are noisy and come at 30 Hz, so dV_R/dt is a finite difference smoothed by a
+first-order filter (time constant `smoothing_s`) and restarted whenever a point loses its obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FloatArray = np.ndarray
+
+
+def pivot(V_R: FloatArray, dV_R: FloatArray, *, dV_R_max: float, c: float) -> FloatArray:
+    """V_R_pivot for one control point (3-vectors, [m/s] and [m/s^2])."""
+    speed = float(np.linalg.norm(V_R))
+    rate = float(np.linalg.norm(dV_R))
+    if speed == 0.0 or rate == 0.0:
+        return np.array(V_R, dtype=float)
+    a = dV_R / rate
+    r = V_R / speed
+    beta = math.acos(min(max(float(a @ r), -1.0), 1.0))
+    if beta >= math.pi / 2:
+        return np.array(V_R, dtype=float)
+    n = np.cross(a, r)
+    nxa = np.cross(n, a)
+    norm = float(np.linalg.norm(nxa))
+    if norm < 1e-12:  # V_R already along its change: nothing to turn
+        return np.array(V_R, dtype=float)
+    v = nxa / norm
+    gamma = beta + (beta - math.pi / 2) / (1.0 + math.exp(-(rate * (2.0 / dV_R_max) - 1.0) * c))
+    return np.asarray(speed * (math.cos(gamma) * a + math.sin(gamma) * v))
+
+
+class PivotFilter:
+    """Per control point: the smoothed rate of its repulsive vector, and the pivoted vector."""
+
+    def __init__(
+        self,
+        n: int,
+        *,
+        dV_R_max: float = 1.0,  # [m/s^2] the rate at which the turn is half its largest
+        c: float = 6.0,  # [-] steepness of that sigmoid
+        smoothing_s: float = 0.1,  # [s] time constant of the rate's filter
+    ) -> None:
+        self.dV_R_max = dV_R_max
+        self.c = c
+        self.smoothing_s = smoothing_s
+        self._last = np.zeros((n, 3))
+        self._rate = np.zeros((n, 3))
+        self._t: float | None = None
+
+    @property
+    def rate(self) -> FloatArray:
+        """[m/s^2] (n, 3) the smoothed dV_R/dt."""
+        return self._rate.copy()
+
+    def update(self, t: float, V_R: FloatArray) -> FloatArray:
+        """(n, 3) pivoted repulsive vectors for the repulsive vectors V_R at time t [s]."""
+        V_R = np.asarray(V_R, dtype=float)
+        if self._t is not None and t > self._t:
+            dt = t - self._t
+            raw = (V_R - self._last) / dt
+            blend = 1.0 - math.exp(-dt / self.smoothing_s)
+            self._rate = self._rate + blend * (raw - self._rate)
+        lost = ~np.any(V_R != 0.0, axis=1) | ~np.any(self._last != 0.0, axis=1)
+        self._rate[lost] = 0.0
+        self._last, self._t = V_R.copy(), t
+        out = V_R.copy()
+        for i in np.nonzero(np.any(self._rate != 0.0, axis=1))[0]:
+            out[i] = pivot(V_R[i], self._rate[i], dV_R_max=self.dV_R_max, c=self.c)
+        return out

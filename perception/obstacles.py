@@ -1,0 +1,187 @@
+"""Obstacles in the depth image: what is neither the static background nor the robot itself.
+
+A pixel is an obstacle when its reading is foreground (nearer than the background by more than
+the noise allows) and not at or behind the robot's own grown surface. Specks, 8-connected groups
+of fewer than `min_blob_px` obstacle pixels, are noise and dropped (connected components over
+the rows' runs of obstacle pixels, with union-find). Pixels with no reading are either ignored
+(`no_reading = "ignore"`) or, where the background had a reading, taken as an obstacle at the
+near end of the range (`"occupied"`: something may be right in front of the lens), which the
+occlusion rule then makes the worst case.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from perception.depth_space import ObstacleRows
+
+FloatArray = np.ndarray
+IntArray = np.ndarray
+
+NO_READING_POLICIES = ("ignore", "occupied")
+
+
+@numba.njit(cache=True)
+def _find(parent: IntArray, i: int) -> int:  # pragma: no cover - compiled
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@numba.njit(cache=True)
+def _obstacle_rows(
+    depth: FloatArray,
+    threshold: FloatArray,
+    background: FloatArray,
+    occupied: bool,
+    near: float,
+    min_blob_px: int,
+    runs: IntArray,
+    values: FloatArray,
+    row_first: IntArray,
+) -> tuple[IntArray, IntArray, FloatArray]:  # pragma: no cover - compiled
+    """The obstacle pixels as CSR rows (row_start, columns, depths), specks dropped, in one go:
+    runs of obstacle pixels per row, union-find over touching runs, then the kept runs' pixels.
+    `threshold` is min(background threshold, the robot's grown surface): one comparison a pixel;
+    `background` (the background threshold alone) is read only for pixels with no reading.
+    `runs` (4, h w / 2 + 1), `values` (h w,) and `row_first` (h + 1,) are scratch space, kept by
+    the caller: fresh arrays of that size every frame would cost more than the work."""
+    h, w = depth.shape
+    starts, ends, run_row, first = runs[0], runs[1], runs[2], runs[3]
+    n = 0
+    m = 0
+    for v in range(h):
+        row_first[v] = n
+        inside = False
+        for u in range(w):
+            d = depth[v, u]
+            if d != d:  # no reading: where the background had one and the robot is not
+                hit = occupied and background[v, u] < np.inf and threshold[v, u] == background[v, u]
+                d = near
+            else:
+                hit = d < threshold[v, u]
+            if hit:
+                if not inside:
+                    starts[n], run_row[n], first[n] = u, v, m
+                    inside = True
+                values[m] = d
+                m += 1
+            elif inside:
+                ends[n] = u - 1
+                n += 1
+                inside = False
+        if inside:
+            ends[n] = w - 1
+            n += 1
+    row_first[h] = n
+    parent = np.arange(n)
+    if min_blob_px > 1:
+        for v in range(1, h):
+            a, a_end = row_first[v - 1], row_first[v]
+            for i in range(row_first[v], row_first[v + 1]):
+                while a < a_end and ends[a] < starts[i] - 1:
+                    a += 1
+                j = a
+                while j < a_end and starts[j] <= ends[i] + 1:  # touching, diagonals included
+                    ri, rj = _find(parent, i), _find(parent, j)
+                    if ri != rj:
+                        parent[ri] = rj
+                    j += 1
+    size = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        size[_find(parent, i)] += ends[i] - starts[i] + 1
+    kept = 0
+    for i in range(n):
+        if size[_find(parent, i)] >= min_blob_px:
+            kept += ends[i] - starts[i] + 1
+    row_start = np.zeros(h + 1, dtype=np.int64)
+    columns = np.empty(kept, dtype=np.int64)
+    out = np.empty(kept, dtype=np.float64)
+    k = 0
+    for v in range(h):
+        for i in range(row_first[v], row_first[v + 1]):
+            if size[_find(parent, i)] >= min_blob_px:
+                for j in range(ends[i] - starts[i] + 1):
+                    columns[k] = starts[i] + j
+                    out[k] = values[first[i] + j]
+                    k += 1
+        row_start[v + 1] = k
+    return row_start, columns, out
+
+
+class ObstacleFinder:
+    """Finds the obstacle pixels of frames of one size, keeping its scratch space between them."""
+
+    def __init__(
+        self,
+        *,
+        width: int,  # [px]
+        height: int,  # [px]
+        min_blob_px: int = 30,
+        no_reading: str = "ignore",
+        near_range_m: float = 0.5,  # [m]
+    ) -> None:
+        if no_reading not in NO_READING_POLICIES:
+            raise ValueError(f"no_reading must be one of {NO_READING_POLICIES}, got {no_reading!r}")
+        self.shape = (height, width)
+        self.min_blob_px = min_blob_px
+        self.occupied = no_reading == "occupied"
+        self.near_range_m = near_range_m
+        self._runs = np.empty((4, height * width // 2 + 1), dtype=np.int64)
+        self._values = np.empty(height * width, dtype=np.float64)
+        self._row_first = np.zeros(height + 1, dtype=np.int64)
+
+    def find(
+        self, depth: FloatArray, *, threshold: FloatArray, background_threshold: FloatArray
+    ) -> ObstacleRows:
+        """The obstacle pixels of a frame (depth [m], NaN for no reading), row by row.
+
+        `threshold` [m] float64: min(background threshold, robot's grown surface) per pixel.
+        """
+        if np.shape(depth) != self.shape:
+            raise ValueError(f"depth image of shape {np.shape(depth)}, expected {self.shape}")
+        row_start, columns, depths = _obstacle_rows(
+            np.asarray(depth, dtype=np.float32), threshold, background_threshold,
+            self.occupied, self.near_range_m, self.min_blob_px,
+            self._runs, self._values, self._row_first,
+        )  # fmt: skip
+        return ObstacleRows(row_start=row_start, columns=columns, depths=depths)
+
+
+def obstacle_rows(
+    depth: FloatArray,  # [m] the reading, NaN for none
+    *,
+    background_threshold: FloatArray,  # [m] foreground is nearer than this (BackgroundModel)
+    robot_depth: FloatArray,  # [m] the robot's grown surface (RobotSelfFilter), inf elsewhere
+    min_blob_px: int = 30,
+    no_reading: str = "ignore",
+    near_range_m: float = 0.5,
+) -> ObstacleRows:
+    """The obstacle pixels, row by row (see the module docstring), for one frame."""
+    h, w = np.shape(depth)
+    finder = ObstacleFinder(
+        width=w, height=h, min_blob_px=min_blob_px, no_reading=no_reading, near_range_m=near_range_m
+    )
+    background = np.asarray(background_threshold, dtype=np.float64)
+    threshold = np.minimum(background, np.asarray(robot_depth, dtype=np.float64))
+    return finder.find(depth, threshold=threshold, background_threshold=background)
+
+
+def obstacle_image(
+    depth: FloatArray,
+    *,
+    background_threshold: FloatArray,
+    robot_depth: FloatArray,
+    min_blob_px: int = 30,
+    no_reading: str = "ignore",
+    near_range_m: float = 0.5,
+) -> FloatArray:
+    """[m] float32 obstacle depths, inf where there is no obstacle (`obstacle_rows` as an image)."""
+    rows = obstacle_rows(
+        depth, background_threshold=background_threshold, robot_depth=robot_depth,
+        min_blob_px=min_blob_px, no_reading=no_reading, near_range_m=near_range_m,
+    )  # fmt: skip
+    h, w = np.shape(depth)
+    return rows.to_image(w, h)

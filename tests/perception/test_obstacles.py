@@ -1,0 +1,100 @@
+"""Background, robot self-filter and obstacle extraction on real rendered, noisy Kinect frames."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from collab.benchmarks.scenes import hand_near_tool
+from collab.sim.scene import PERSON, ROBOT
+from perception.background import BackgroundModel, kinect_sigma
+from perception.depth_perception import DepthPerception
+from perception.geometry import Primitives
+from perception.obstacles import obstacle_image, obstacle_rows
+
+
+@pytest.fixture(scope="module")
+def scene():  # type: ignore[no-untyped-def]
+    return hand_near_tool(0)
+
+
+def test_noise_alone_is_not_foreground(scene) -> None:  # type: ignore[no-untyped-def]
+    sensor = scene.cell.camera
+    empty = sensor.capture(0.0, Primitives.empty())
+    assert scene.background.foreground(empty.depth).mean() < 1e-4
+
+
+def test_a_learned_background_matches_the_rendered_one(scene) -> None:  # type: ignore[no-untyped-def]
+    sensor = scene.cell.camera
+    frames = [sensor.capture(i / 30, Primitives.empty()).depth for i in range(15)]
+    learned = BackgroundModel.learned(frames)
+    known = np.isfinite(learned.depth) & np.isfinite(scene.background.depth)
+    assert known.sum() / np.isfinite(scene.background.depth).sum() > 0.95  # all but the shadows
+    error = np.abs(learned.depth[known] - scene.background.depth[known])
+    # the median of 15 readings: about 1.25 sigma / sqrt(15) of error
+    assert np.percentile(error / kinect_sigma(scene.background.depth[known]), 99) < 1.2
+    assert learned.foreground(frames[0]).mean() < 1e-3
+
+
+def test_the_robot_is_not_its_own_obstacle(scene) -> None:  # type: ignore[no-untyped-def]
+    """A frame of the robot alone: every robot pixel is filtered, nothing is left."""
+    perception = DepthPerception(
+        camera=scene.cell.camera.camera, robot=scene.robot, background=scene.background
+    )
+    frame = scene.cell.camera.capture(0.0, scene.cell.moving_primitives(None))
+    assert np.count_nonzero(scene.cell.camera.labels == ROBOT) > 3000
+    assert scene.background.foreground(frame.depth).sum() > 3000  # the robot is foreground...
+    assert len(perception.obstacles(frame, scene.q).columns) == 0  # ...but not an obstacle
+
+
+def test_the_person_is_the_obstacle(scene) -> None:  # type: ignore[no-untyped-def]
+    perception = DepthPerception(
+        camera=scene.cell.camera.camera, robot=scene.robot, background=scene.background
+    )
+    frame, _ = scene.frame(scene.tool() + np.array([0.25, 0.0, 0.05]))
+    labels = scene.cell.camera.labels
+    obstacles = np.isfinite(perception.obstacles(frame, scene.q).to_image(640, 480))
+    person = labels == PERSON
+    assert obstacles.sum() > 5000
+    assert (obstacles & person).sum() / obstacles.sum() > 0.99  # what is found is the person
+    assert (obstacles & person).sum() / person.sum() > 0.85  # most of the person is found
+
+
+def test_specks_are_dropped_like_opencv_components() -> None:
+    rng = np.random.default_rng(0)
+    depth = np.where(rng.random((120, 160)) < 0.25, 1.0, np.nan).astype(np.float32)
+    depth[40:70, 50:90] = 1.2  # one big blob
+    threshold = np.full((120, 160), 2.0, dtype=np.float32)
+    robot = np.full((120, 160), np.inf)
+    mine = np.isfinite(
+        obstacle_image(depth, background_threshold=threshold, robot_depth=robot, min_blob_px=12)
+    )
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(
+        np.isfinite(depth).astype(np.uint8), connectivity=8
+    )
+    keep = stats[:, cv2.CC_STAT_AREA] >= 12
+    keep[0] = False
+    assert np.array_equal(mine, keep[labels])
+    assert mine[55, 70] and mine.sum() < np.isfinite(depth).sum()
+
+
+def test_no_reading_pixels_are_ignored_or_taken_as_near_obstacles() -> None:
+    depth = np.full((20, 20), 3.0, dtype=np.float32)
+    depth[5:10, 5:10] = np.nan  # something too near the lens, or a shadow
+    threshold = np.full((20, 20), 2.9, dtype=np.float32)
+    robot = np.full((20, 20), np.inf)
+    robot[5:7, 5:10] = 1.0  # the robot covers part of it
+    ignored = obstacle_rows(depth, background_threshold=threshold, robot_depth=robot, min_blob_px=1)
+    assert len(ignored.columns) == 0
+    occupied = obstacle_rows(
+        depth,
+        background_threshold=threshold,
+        robot_depth=robot,
+        min_blob_px=1,
+        no_reading="occupied",
+        near_range_m=0.5,
+    )
+    assert len(occupied.columns) == 15 and np.all(occupied.depths == 0.5)
+    with pytest.raises(ValueError, match="no_reading must be one of"):
+        obstacle_rows(depth, background_threshold=threshold, robot_depth=robot, no_reading="guess")
