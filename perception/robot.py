@@ -169,6 +169,12 @@ class RobotModel:
             )
         self.tool_frame = tool
         self._tool_id = model.getFrameId(tool)
+        # The link each joint moves: the first body the joint carries (the URDF's child link).
+        bodies = [f for f in model.frames if f.type == pin.FrameType.BODY]
+        self.links: tuple[str, ...] = tuple(
+            next(f.name for f in bodies if f.parentJoint == joint)
+            for joint in range(1, self.nq + 1)
+        )
 
         self.control_points = tuple(
             ControlPoint(
@@ -292,6 +298,17 @@ class RobotModel:
         r = oMf.rotation @ np.asarray(point_link, dtype=float)
         # v_point = v_frame + w x r = v_frame - [r]x w
         return np.array(J[:3] - pin.skew(r) @ J[3:])
+
+    def link_jacobian(self, q: FloatArray, link: str) -> FloatArray:
+        """6 x nq Jacobian of a link frame's origin: rows (v, w) in W, as tool_jacobian."""
+        self._check_q(q)
+        frame_id = self._model.getFrameId(self._link_name(link, "link_jacobian"))
+        return np.array(pin.computeFrameJacobian(self._model, self._data, q, frame_id, _LWA))
+
+    def link_joint(self, link: str) -> int:
+        """The joint that moves a link: k (1-based) for a link joint k carries, 0 for the base."""
+        frame_id = self._model.getFrameId(self._link_name(link, "link_joint"))
+        return int(self._model.frames[frame_id].parentJoint)
 
     def link_pose(self, q: FloatArray, link: str) -> FloatArray:
         """A link frame's pose in W as a 4x4 homogeneous matrix."""

@@ -196,3 +196,18 @@ def test_bad_toml_names_the_file(tmp_path: Path) -> None:
     body.write_text("urdf = \n")
     with pytest.raises(CollabError, match=r"broken.toml: not valid TOML"):
         RobotModel.load(body)
+
+
+def test_each_joint_moves_its_own_link(robot: RobotModel) -> None:
+    assert robot.links == tuple(f"link_{i}" for i in range(1, 8))
+    assert [robot.link_joint(link) for link in robot.links] == list(range(1, 8))
+    assert robot.link_joint("tool") == 7
+    assert robot.link_joint("base_link") == 0
+
+
+def test_link_jacobian_agrees_with_the_point_jacobian_at_the_origin(robot: RobotModel) -> None:
+    q = random_q(robot, np.random.default_rng(5))
+    J = robot.link_jacobian(q, "link_4")
+    np.testing.assert_allclose(J[:3], robot.point_jacobian(q, "link_4", np.zeros(3)), atol=1e-12)
+    np.testing.assert_allclose(J[:, 4:], 0.0, atol=1e-12)  # joints 5-7 do not move link 4
+    np.testing.assert_allclose(robot.link_jacobian(q, "tool"), robot.tool_jacobian(q), atol=1e-12)

@@ -1,0 +1,219 @@
+"""The contact point from the residual alone: where on the link's surface a push explains it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.robot import RobotModel
+
+FloatArray = np.ndarray
+
+
+@dataclass(frozen=True, kw_only=True)
+class PointEstimate:
+    """The surface point whose push best explains the residual, and the force there."""
+
+    link: str  # the link the point is on (the isolated one)
+    point: FloatArray  # [m] (3,) in W
+    point_link: FloatArray  # [m] (3,) in the link's frame
+    force: FloatArray  # [N] (3,) in W, pushing into the surface
+    misfit_nm: float  # [Nm] |r - J_c^T F| at that point
+    observable: bool  # no other surface point farther than ambiguity_m explains r as well
+
+
+def capsule_surface(
+    a: FloatArray,  # [m] (3,) one end of the axis
+    b: FloatArray,  # [m] (3,) the other end
+    radius: float,  # [m]
+    spacing: float,  # [m] about this far between samples
+) -> tuple[FloatArray, FloatArray]:
+    """Points (m, 3) [m] on a capsule's surface and their outward unit normals (m, 3)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    z = axis / length if length > 1e-9 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    around = max(8, int(np.ceil(2 * np.pi * radius / spacing)))
+    phi = np.linspace(0.0, 2 * np.pi, around, endpoint=False)
+    ring = np.outer(np.cos(phi), x) + np.outer(np.sin(phi), y)  # (around, 3) unit radial
+    normals = []
+    centres = []
+    for s in np.linspace(0.0, length, max(2, int(np.ceil(length / spacing)) + 1)):
+        normals.append(ring)
+        centres.append(np.broadcast_to(a + s * z, ring.shape))
+    # The hemispherical caps, ring by ring from the rim to the pole.
+    rings = max(2, int(np.ceil(0.5 * np.pi * radius / spacing)))
+    for end, sign in ((a, -1.0), (b, 1.0)):
+        for theta in np.linspace(0.0, 0.5 * np.pi, rings + 1)[1:]:
+            if theta >= 0.5 * np.pi - 1e-9:
+                cap = np.array([sign * z])
+            else:
+                cap = np.cos(theta) * ring + sign * np.sin(theta) * z
+            normals.append(cap)
+            centres.append(np.broadcast_to(end, cap.shape))
+    n = np.concatenate(normals)
+    return np.concatenate(centres) + radius * n, n
+
+
+def ray_capsule_entry(
+    origin: FloatArray,  # [m] (3,) a point of the line
+    direction: FloatArray,  # [-] (3,) unit
+    a: FloatArray,  # [m] (3,) one end of the capsule's axis
+    b: FloatArray,  # [m] (3,) the other end
+    radius: float,  # [m]
+) -> float | None:
+    """[m] the least s at which origin + s direction enters the capsule; None if it misses.
+
+    A capsule is convex and the union of its two end balls and its cylinder, so the line
+    enters it where it first enters any of the three.
+    """
+    entries = []
+    for centre in (a, b):
+        w = origin - centre
+        half_b = float(direction @ w)
+        disc = half_b**2 - (float(w @ w) - radius**2)
+        if disc >= 0:
+            entries.append(-half_b - np.sqrt(disc))
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    if length > 1e-12:
+        u = axis / length
+        w = origin - a
+        d_perp = direction - (direction @ u) * u
+        w_perp = w - (w @ u) * u
+        A = float(d_perp @ d_perp)
+        B = 2.0 * float(d_perp @ w_perp)
+        C = float(w_perp @ w_perp) - radius**2
+        disc = B**2 - 4 * A * C
+        if A > 1e-12 and disc >= 0:
+            s = (-B - np.sqrt(disc)) / (2 * A)
+            if 0.0 <= float((w + s * direction) @ u) <= length:
+                entries.append(s)
+    return float(min(entries)) if entries else None
+
+
+def capsule_normal(point: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """[-] (3,) the outward unit normal of a capsule (axis a-b) at a point of its surface."""
+    axis = b - a
+    s = float(np.clip((point - a) @ axis / max(float(axis @ axis), 1e-12), 0.0, 1.0))
+    out = point - (a + s * axis)
+    normal: FloatArray = out / np.linalg.norm(out)
+    return normal
+
+
+class ContactLocator:
+    """Finds the contact point on the isolated link from the residual's line of action.
+
+    For a push F at a point c of link k, r_1..k = J_c(q)_1..k^T F.
+    - With six or more joints behind the link, r fixes a wrench (F, M) at the link's origin o,
+      M = (c - o) x F, hence the line of action c = o + F x M / |F|^2 + s F: the point is where
+      that line, followed along F, enters the link's collision capsules (a push enters the
+      body).
+    - Every sample c of the link's collision surface (and that entry point) gets its
+      least-squares force F(c) and misfit |r - J_c^T F(c)|; the point is the candidate with
+      the least misfit among those where F(c) pushes into the surface (F . n < 0). With five
+      joints the line is still generically determined and the samples find it to their
+      spacing; with fewer a whole family of points explains r.
+    - The point is observable when no candidate farther than ambiguity_m fits within
+      tolerance |r| of the best.
+    """
+
+    def __init__(
+        self,
+        *,
+        robot: RobotModel,
+        spacing_m: float = 0.01,  # [m] between surface samples
+        ambiguity_m: float = 0.05,  # [m]
+        tolerance: float = 0.01,  # [-] of |r|: misfits this close to the best count as equal
+    ) -> None:
+        self.robot = robot
+        self.ambiguity_m = ambiguity_m
+        self.tolerance = tolerance
+        # Samples of the capsules a joint carries, in the frame of the link that joint moves
+        # (capsules on its fixed children, such as a tool, are moved there once).
+        q0 = np.zeros(robot.nq)
+        self._samples: dict[str, tuple[FloatArray, FloatArray]] = {}
+        self._capsules: dict[str, list[tuple[FloatArray, FloatArray, float]]] = {}
+        for capsule in robot.capsules:
+            joint = robot.link_joint(capsule.link)
+            if joint == 0:
+                continue
+            link = robot.links[joint - 1]
+            T = np.linalg.inv(robot.link_pose(q0, link)) @ robot.link_pose(q0, capsule.link)
+            points, normals = capsule_surface(
+                np.array(capsule.a_m), np.array(capsule.b_m), capsule.radius_m, spacing_m
+            )
+            points = points @ T[:3, :3].T + T[:3, 3]
+            normals = normals @ T[:3, :3].T
+            ends = [T[:3, :3] @ np.array(end) + T[:3, 3] for end in (capsule.a_m, capsule.b_m)]
+            self._capsules.setdefault(link, []).append((ends[0], ends[1], capsule.radius_m))
+            previous = self._samples.get(link)
+            if previous is not None:
+                points = np.concatenate([previous[0], points])
+                normals = np.concatenate([previous[1], normals])
+            self._samples[link] = (points, normals)
+
+    def locate(self, q: FloatArray, residual: FloatArray, link: str) -> PointEstimate | None:
+        """The point on `link` that best explains r [Nm]; None if no sample can (or k < 3)."""
+        k = self.robot.link_joint(link)
+        samples = self._samples.get(link)
+        if samples is None or k < 3:
+            return None
+        points_link, normals_link = samples
+        T = self.robot.link_pose(q, link)
+        J = self.robot.link_jacobian(q, link)[:, :k]
+        R, origin = T[:3, :3], T[:3, 3]
+        r = np.asarray(residual[:k], dtype=float)
+        if k >= 6:
+            entry = self._line_entry(J, r, R, link)
+            if entry is not None:
+                points_link = np.vstack([points_link, entry[0]])
+                normals_link = np.vstack([normals_link, entry[1]])
+        offsets = points_link @ R.T  # (m, 3) from the link origin, in W
+        normals = normals_link @ R.T
+        # J_c^T per sample, (m, k, 3): v_c = v_o + w x offset = v_o - offset x w.
+        A = J[:3].T[None, :, :] - np.cross(offsets[:, None, :], J[3:].T[None, :, :])
+        G = np.einsum("mki,mkj->mij", A, A) + 1e-12 * np.eye(3)
+        forces = np.linalg.solve(G, np.einsum("mki,k->mi", A, r)[..., None])[..., 0]
+        misfits = np.linalg.norm(np.einsum("mki,mi->mk", A, forces) - r, axis=1)
+        pushing = np.einsum("mi,mi->m", forces, normals) < 0.0
+        if not np.any(pushing):
+            return None
+        misfits = np.where(pushing, misfits, np.inf)
+        best = int(np.argmin(misfits))
+        close = misfits <= misfits[best] + self.tolerance * float(np.linalg.norm(r))
+        spread = np.linalg.norm(offsets[close] - offsets[best], axis=1).max()
+        return PointEstimate(
+            link=link,
+            point=origin + offsets[best],
+            point_link=points_link[best].copy(),
+            force=forces[best],
+            misfit_nm=float(misfits[best]),
+            observable=bool(spread <= self.ambiguity_m),
+        )
+
+    def _line_entry(
+        self, J: FloatArray, r: FloatArray, R: FloatArray, link: str
+    ) -> tuple[FloatArray, FloatArray] | None:
+        """(point, outward normal) in the link's frame where the line of action enters it."""
+        wrench, *_ = np.linalg.lstsq(J.T, r, rcond=None)  # (F, M) at the origin, in W
+        force, moment = wrench[:3], wrench[3:]
+        magnitude = float(np.linalg.norm(force))
+        if magnitude < 1e-9:
+            return None
+        closest = R.T @ (np.cross(force, moment) / magnitude**2)  # link frame, from the origin
+        direction = R.T @ (force / magnitude)
+        entries = [
+            (s, a, b)
+            for a, b, radius in self._capsules[link]
+            if (s := ray_capsule_entry(closest, direction, a, b, radius)) is not None
+        ]
+        if not entries:
+            return None
+        s, a, b = min(entries, key=lambda entry: entry[0])
+        point = closest + s * direction
+        return point, capsule_normal(point, a, b)

@@ -1,0 +1,82 @@
+"""The contact point from the residual alone: found on the wrist, flagged ambiguous higher up."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from perception.contact_point import ContactLocator, capsule_surface, ray_capsule_entry
+from perception.robot import RobotModel
+
+Q = np.radians([10.0, -30.0, 20.0, 80.0, -20.0, -70.0, 30.0])
+
+
+@pytest.fixture(scope="module")
+def locator(robot: RobotModel) -> ContactLocator:
+    return ContactLocator(robot=robot)
+
+
+def push(robot: RobotModel, link: str, point_link: np.ndarray, normal_link: np.ndarray) -> tuple:
+    """tau = J^T F for a 20 N push 30 deg off the inward normal, and the point in W."""
+    T = robot.link_pose(Q, link)
+    normal = T[:3, :3] @ normal_link
+    side = np.cross(normal, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    force = 20.0 * (-np.cos(np.radians(30)) * normal + np.sin(np.radians(30)) * side)
+    tau = robot.point_jacobian(Q, link, point_link).T @ force
+    return tau, T[:3, :3] @ point_link + T[:3, 3], force
+
+
+def test_capsule_samples_lie_on_the_surface_with_outward_normals() -> None:
+    a, b = np.array([0.0, 0.0, 0.1]), np.array([0.0, 0.2, 0.1])
+    points, normals = capsule_surface(a, b, 0.05, 0.01)
+    # Distance from the segment is the radius everywhere, and the normal points away from it.
+    s = np.clip((points - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+    nearest = a + s[:, None] * (b - a)
+    np.testing.assert_allclose(np.linalg.norm(points - nearest, axis=1), 0.05, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-12)
+    assert np.all(np.einsum("ij,ij->i", points - nearest, normals) > 0)
+
+
+@pytest.mark.parametrize(
+    ("link", "point", "normal"),
+    [
+        ("link_7", (0.04, 0.0, 0.12), (1.0, 0.0, 0.0)),
+        ("link_6", (0.0, 0.02, 0.07), (0.0, 0.0, 1.0)),
+        ("link_5", (0.0, -0.065, 0.3), (0.0, -1.0, 0.0)),
+    ],
+)
+def test_the_point_is_found_where_six_or_five_joints_fix_the_line_of_action(
+    robot: RobotModel,
+    locator: ContactLocator,
+    link: str,
+    point: tuple[float, float, float],
+    normal: tuple[float, float, float],
+) -> None:
+    tau, point_world, force = push(robot, link, np.array(point), np.array(normal))
+    estimate = locator.locate(Q, tau, link)
+    assert estimate is not None
+    assert estimate.observable
+    assert np.linalg.norm(estimate.point - point_world) < 0.015  # [m], about the sample spacing
+    assert np.linalg.norm(estimate.force - force) < 0.1 * np.linalg.norm(force)
+
+
+def test_with_four_joints_behind_the_link_the_point_is_ambiguous(
+    robot: RobotModel, locator: ContactLocator
+) -> None:
+    tau, _, _ = push(robot, "link_4", np.array([0.07, -0.1, 0.0]), np.array([1.0, 0.0, 0.0]))
+    estimate = locator.locate(Q, tau, "link_4")
+    assert estimate is not None
+    assert not estimate.observable
+    assert locator.locate(Q, tau, "link_2") is None  # fewer than three joints: no force at all
+
+
+def test_a_line_enters_a_capsule_at_its_first_surface() -> None:
+    a, b = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.2])
+    x = np.array([1.0, 0.0, 0.0])
+    assert ray_capsule_entry(np.array([-1.0, 0.0, 0.1]), x, a, b, 0.05) == pytest.approx(0.95)
+    # Through the end ball, below the cylinder.
+    assert ray_capsule_entry(np.array([-1.0, 0.0, -0.03]), x, a, b, 0.05) == pytest.approx(
+        1.0 - np.sqrt(0.05**2 - 0.03**2)
+    )
+    assert ray_capsule_entry(np.array([-1.0, 0.0, 0.3]), x, a, b, 0.05) is None
