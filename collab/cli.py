@@ -14,11 +14,11 @@ from perception.errors import CollabError
 
 #: Further top-level commands: modules with `register(subparsers)`, which adds the command's
 #: parser and sets `handler` (a function of the parsed arguments returning the exit code).
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("collab.calibrate",)
 
 #: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
 #: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.
-EVAL_MODULES: tuple[str, ...] = ()
+EVAL_MODULES: tuple[str, ...] = ("collab.evals.contact",)
 
 
 def _positive_float(text: str) -> float:
