@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from behaviours.command import JointReference
+from perception.contact import ContactPercept
 from perception.robot import JointState
 
 FloatArray = np.ndarray
@@ -20,3 +21,4 @@ class Percepts:
     joints: JointState  # measured joint state
     reference: JointReference  # the reference the arm is tracking (the commanded state)
     tool_pose: FloatArray  # 4x4 pose of the tool in W at the reference
+    contact: ContactPercept | None = None  # the contact estimator's view, when it runs

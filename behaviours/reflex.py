@@ -1,0 +1,125 @@
+"""The reflex to an accidental contact: yield along the contact force a short way, then hold."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from behaviours.command import TaskCommand
+from behaviours.joint_motion import joint_velocity_command
+from behaviours.percepts import Percepts
+from perception.robot import RobotModel
+
+FloatArray = np.ndarray
+
+
+class Reflex:
+    """Moves the robot away along the estimated contact force, at most distance_m, then holds.
+
+    With a force estimate at a point, the contact point is driven along F/|F| (the push's
+    direction: the robot gives way) by the minimum-norm joint velocity
+    dq = J_c^T (J_c J_c^T + lambda^2 I)^-1 v; without one, the joints move along r/|r|, the
+    residual itself (De Luca's joint-space reflex: r^T dq > 0, so the contact's power is
+    positive and the robot yields). The speed tapers to a tenth as the largest displacement of
+    any control point (or the contact point) since the contact nears distance_m, and the
+    reflex holds once it is reached, so the bound holds within the little the safety filter
+    needs to brake from there; `done` then turns true once the reference is at rest (the
+    session fires reflex_done). Without any contact percept it only holds.
+    """
+
+    name = "reflex"
+
+    def __init__(
+        self,
+        *,
+        robot: RobotModel,  # nominal
+        distance_m: float = 0.05,  # [m] the furthest any part of the robot moves
+        speed_m_s: float = 0.15,  # [m/s] of the fastest moving point
+        slow_distance_m: float = 0.02,  # [m] the speed tapers to a tenth over the last this much
+        timeout_s: float = 1.0,  # [s] hold after this even if the distance is not reached
+        posture_gain_1_s: float = 1.0,  # [1/s] the safety filter's posture gain
+        damping_m: float = 0.02,  # [m] lambda of the contact point's damped pseudo-inverse
+    ) -> None:
+        self.robot = robot
+        self.distance_m = distance_m
+        self.speed_m_s = speed_m_s
+        self.slow_distance_m = slow_distance_m
+        self.timeout_s = timeout_s
+        self.posture_gain_1_s = posture_gain_1_s
+        self.damping_m = damping_m
+        self._finished = True
+        self._done = False
+        self._start_t = 0.0
+        self._contact_point: tuple[str, FloatArray] | None = None  # link, point in its frame
+        self._direction = np.zeros(3)  # [-] unit force direction in W
+        self._joint_direction: FloatArray | None = None  # [-] unit residual, joint space
+        self._start_points = np.zeros((0, 3))
+
+    @property
+    def done(self) -> bool:
+        """The reflex has moved its distance (or timed out) and the reference is at rest."""
+        return self._done
+
+    def initialise(self, percepts: Percepts) -> None:
+        q = percepts.reference.q
+        self._start_t = percepts.t
+        self._finished = False
+        self._done = False
+        self._contact_point = None
+        self._joint_direction = None
+        contact = percepts.contact
+        force = None if contact is None else contact.force
+        if contact is not None and force is not None and contact.point is not None:
+            magnitude = float(np.linalg.norm(force))
+            link = contact.surface_link or contact.link or self.robot.links[-1]
+            if magnitude > 0:
+                T = self.robot.link_pose(q, link)
+                point_link = T[:3, :3].T @ (np.asarray(contact.point) - T[:3, 3])
+                self._contact_point = (link, point_link)
+                self._direction = np.asarray(force) / magnitude
+        if self._contact_point is None and contact is not None:
+            norm = float(np.linalg.norm(contact.residual))
+            if norm > 0:
+                self._joint_direction = np.asarray(contact.residual) / norm
+        if self._contact_point is None and self._joint_direction is None:
+            self._finished = True
+        self._start_points = self._points(q)
+
+    def update(self, percepts: Percepts) -> TaskCommand:
+        q = percepts.reference.q
+        if not self._finished:
+            travelled = float(np.linalg.norm(self._points(q) - self._start_points, axis=1).max())
+            remaining = self.distance_m - travelled
+            if remaining <= 0 or percepts.t - self._start_t >= self.timeout_s:
+                self._finished = True
+        if self._finished:
+            self._done = bool(np.max(np.abs(percepts.reference.dq)) < 1e-3)
+            return TaskCommand.hold()
+        speed = self.speed_m_s * float(np.clip(remaining / self.slow_distance_m, 0.1, 1.0))
+        dq = self._joint_velocity(q, speed)
+        return joint_velocity_command(
+            self.robot.tool_jacobian(q), q, dq, posture_gain_1_s=self.posture_gain_1_s
+        )
+
+    def terminate(self) -> None:
+        self._finished = True
+
+    def _points(self, q: FloatArray) -> FloatArray:
+        points = self.robot.control_point_positions(q)
+        if self._contact_point is not None:
+            link, point_link = self._contact_point
+            T = self.robot.link_pose(q, link)
+            points = np.vstack([points, T[:3, :3] @ point_link + T[:3, 3]])
+        return points
+
+    def _joint_velocity(self, q: FloatArray, speed: float) -> FloatArray:
+        if self._contact_point is not None:
+            link, point_link = self._contact_point
+            J = self.robot.point_jacobian(q, link, point_link)
+            A = J @ J.T + self.damping_m**2 * np.eye(3)
+            dq: FloatArray = J.T @ np.linalg.solve(A, speed * self._direction)
+        else:
+            assert self._joint_direction is not None
+            dq = self._joint_direction.copy()
+        # The fastest control point moves at `speed`.
+        fastest = float(np.linalg.norm(self.robot.control_point_jacobians(q) @ dq, axis=1).max())
+        return dq * (speed / fastest) if fastest > 0 else dq
