@@ -235,3 +235,103 @@ class RerunLogger:
             ),
             collapse_panels=True,
         )
+
+
+# --- contact ------------------------------------------------------------------------------------
+# The contact estimator's view (docs/contact.md), logged at whatever rate the caller chooses:
+#   plots/contact/residual    r per joint [Nm]       plots/contact/threshold  the thresholds [Nm]
+#   plots/contact/detected    0 or 1
+#   world/contact/point       Points3D, the contact point (given or from the residual)
+#   world/contact/force       Arrows3D, the estimated force, its head at the point
+#   world/contact/true_force  Arrows3D, the simulator's forces (ground truth)
+#   events                    TextLog: detections and releases
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from collab.sim.contacts import ContactTruth
+    from perception.contact import ContactPercept
+
+CONTACT_ARROW_M_PER_N = 0.01  # [m/N] arrow length per newton of force
+_FORCE_COLOR = (230, 40, 40)
+_TRUE_FORCE_COLOR = (40, 200, 80)
+
+
+def log_contact_series(
+    rec: rr.RecordingStream, joint_names: Sequence[str], thresholds_nm: Sequence[float]
+) -> None:
+    """Name the contact plots' series (static); call once before log_contact."""
+    names = list(joint_names)
+    rec.log("plots/contact/residual", rr.SeriesLines(names=names), static=True)
+    rec.log(
+        "plots/contact/threshold",
+        rr.SeriesLines(names=[f"{n} threshold" for n in names], widths=0.5),
+        static=True,
+    )
+    rec.log("plots/contact/detected", rr.SeriesLines(names=["detected"]), static=True)
+    rec.log(
+        "events",
+        rr.TextLog(
+            "contact thresholds [Nm]: "
+            + ", ".join(f"{n}={v:.3g}" for n, v in zip(names, thresholds_nm, strict=True)),
+            level="INFO",
+        ),
+        static=True,
+    )
+
+
+def log_contact(
+    rec: rr.RecordingStream,
+    *,
+    tick: int,
+    t: float,  # [s]
+    percept: ContactPercept,
+    thresholds_nm: Sequence[float],
+    truths: Sequence[ContactTruth] = (),
+) -> None:
+    """One instant of the contact estimate: residual with thresholds, point and force arrows."""
+    rec.set_time("tick", sequence=tick)
+    rec.set_time("time", duration=t)
+    rec.log("plots/contact/residual", rr.Scalars(np.asarray(percept.residual)))
+    rec.log("plots/contact/threshold", rr.Scalars(np.asarray(thresholds_nm)))
+    rec.log("plots/contact/detected", rr.Scalars([float(percept.detected)]))
+    if percept.point is not None and percept.force is not None:
+        point = np.asarray(percept.point)
+        vector = CONTACT_ARROW_M_PER_N * np.asarray(percept.force)
+        label = f"{np.linalg.norm(percept.force):.1f} N" + ("" if percept.observable else " (?)")
+        rec.log("world/contact/point", rr.Points3D([point], radii=0.012, colors=_FORCE_COLOR))
+        rec.log(
+            "world/contact/force",
+            rr.Arrows3D(
+                origins=[point - vector], vectors=[vector], colors=_FORCE_COLOR, labels=[label]
+            ),
+        )
+    else:
+        rec.log("world/contact/point", rr.Clear(recursive=False))
+        rec.log("world/contact/force", rr.Clear(recursive=False))
+    if truths:
+        points = np.array([truth.point_world_m for truth in truths])
+        vectors = CONTACT_ARROW_M_PER_N * np.array([truth.force_world_n for truth in truths])
+        rec.log(
+            "world/contact/true_force",
+            rr.Arrows3D(origins=points - vectors, vectors=vectors, colors=_TRUE_FORCE_COLOR),
+        )
+    else:
+        rec.log("world/contact/true_force", rr.Clear(recursive=False))
+
+
+def log_contact_event(
+    rec: rr.RecordingStream, *, tick: int, t: float, percept: ContactPercept
+) -> None:
+    """A detection (or a release) in the event log, with where and how hard."""
+    rec.set_time("tick", sequence=tick)
+    rec.set_time("time", duration=t)
+    if not percept.detected:
+        rec.log("events", rr.TextLog("contact released", level="INFO"))
+        return
+    text = f"contact detected on {percept.link or 'an unknown link'}"
+    if percept.force is not None:
+        text += f", {np.linalg.norm(percept.force):.1f} N"
+        if not percept.observable:
+            text += " (not fully observable)"
+    rec.log("events", rr.TextLog(text, level="WARN"))
