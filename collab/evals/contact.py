@@ -183,7 +183,13 @@ def run(args: argparse.Namespace) -> int:
         "detection_delay_ms_max": stat([t.delay_ms for t in strong], 100),
         "detection_delay_ms_median": stat([t.delay_ms for t in strong], 50),
         "detection_delay_ms_p95_below_10n": stat([t.delay_ms for t in weak], 95),
+        "detected_within_10_ms_10n_or_more": _fraction(
+            t.detected and not t.early and t.delay_ms <= 10.0 for t in strong
+        ),
         "missed_contacts": sum(not t.detected for t in trials),
+        "missed_contacts_10n_or_more": sum(not t.detected for t in strong),
+        # Contacts whose true joint torques never reach a threshold: no threshold test sees them.
+        "contacts_below_thresholds": sum(t.torque_ratio < 1.0 for t in trials),
         "early_detections": sum(t.early for t in trials),
         "isolation_accuracy": _fraction(t.settled.isolated_link == t.link for t in trials),
         # The isolated link is the contact's or one before it: the bound holds.
@@ -253,7 +259,13 @@ def _table(results: dict[str, Any]) -> str:
     rows = [
         ("detection delay p95, contacts >= 10 N", "detection_delay_ms_p95", "{:.1f} ms"),
         ("detection delay max, contacts >= 10 N", "detection_delay_ms_max", "{:.1f} ms"),
-        ("missed contacts", "missed_contacts", "{}"),
+        (
+            "detected within 10 ms, contacts >= 10 N",
+            "detected_within_10_ms_10n_or_more",
+            "{:.0%}",
+        ),
+        ("missed contacts (all forces)", "missed_contacts", "{}"),
+        ("contacts below every threshold", "contacts_below_thresholds", "{}"),
         ("isolation accuracy (link)", "isolation_accuracy", "{:.0%}"),
         ("isolation: link bound holds", "isolation_bound_holds", "{:.0%}"),
         ("force observable (rank check)", "force_observable_fraction", "{:.0%}"),

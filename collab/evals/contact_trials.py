@@ -59,6 +59,7 @@ class ContactTrial:
     force_n: float  # [N] peak magnitude
     rise_ms: float  # [ms]
     tool_speed_m_s: float  # [m/s] at the onset: the arm was moving
+    torque_ratio: float  # [-] max_i |tau_ext,i| / threshold_i at the peak: < 1 is undetectable
     detected: bool
     early: bool  # a detection before the onset (a false positive)
     delay_ms: float  # [ms] from the onset to the detection (nan if none)
@@ -162,6 +163,7 @@ def run_contact_trial(
     detected_tick: int | None = None
     early = False
     tool_speed = 0.0
+    torque_ratio = 0.0
     snapshots: dict[int, Estimates] = {}
     for tick in range(n_ticks):
         t = tick * period
@@ -183,6 +185,8 @@ def run_contact_trial(
             detected_tick = tick
         if tick in (settled_tick, hold_end_tick):
             snapshots[tick] = _estimates(seen, seen_alone, truths[0])
+        if tick == hold_end_tick:
+            torque_ratio = float(np.max(np.abs(cell.arm.tau_external) / calibration.thresholds))
 
     delay = math.nan
     if detected_tick is not None and not early:
@@ -194,6 +198,7 @@ def run_contact_trial(
         force_n=float(np.linalg.norm(drawn.force_link_n)),
         rise_ms=drawn.rise_s * 1e3,
         tool_speed_m_s=tool_speed,
+        torque_ratio=torque_ratio,
         detected=detected_tick is not None,
         early=early,
         delay_ms=delay,
