@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from behaviours.command import JointReference
+from perception.contact import ContactPercept
 from perception.depth_perception import DepthPercept
 from perception.robot import JointState
 
@@ -22,3 +23,4 @@ class Percepts:
     reference: JointReference  # the reference the arm is tracking (the commanded state)
     tool_pose: FloatArray  # 4x4 pose of the tool in W at the reference
     depth: DepthPercept | None = None  # the latest depth-space percept (None before the first)
+    contact: ContactPercept | None = None  # the contact estimator's view, when it runs

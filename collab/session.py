@@ -23,8 +23,9 @@ from behaviours.pick_and_place import PickAndPlace, Waypoint
 from collab.config import SessionConfig
 from collab.modes import Event, Mode, ModeChange, ModeMachine
 from collab.perception_stack import PerceptionStack
-from collab.sim.cell import GroundTruth, SimulatedCell, build_cell
+from collab.sim.cell import SimulatedCell, build_cell
 from collab.sim.scene import static_scene
+from collab.sim.truth import GroundTruth
 from collab.sources import Observation, Sink, Source
 from perception.background import BackgroundModel
 from perception.depth_perception import DepthPercept

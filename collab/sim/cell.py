@@ -9,7 +9,6 @@ for logging and evaluation; perception and control never see it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from collab.sim.depth_camera import SimulatedDepthCamera
 from collab.sim.person import Person, build_person
 from collab.sim.scene import PERSON, ROBOT, scene_camera, static_scene
 from collab.sim.tracker import SimulatedSkeletonTracker
+from collab.sim.truth import ContactTruth, GroundTruth
 from collab.sources import Observation
 from perception.camera import DepthFrame
 from perception.geometry import Primitives
@@ -34,28 +34,6 @@ FloatArray = np.ndarray
 REACH_CENTRE = np.array([0.0, 0.0, 0.31])  # [m] the shoulder: every part of the arm is within
 REACH_M = 1.2  # [m] of it (0.4 + 0.39 + 0.178 m of links and tool, plus the capsule radii)
 FINE_GAP_M = 0.3  # [m] closer than this to the reach sphere, contact is checked every tick
-
-
-@dataclass(frozen=True, kw_only=True)
-class ContactTruth:
-    link: str
-    point_world: FloatArray  # [m]
-    force_world: FloatArray  # [N] on the robot
-    part: str  # the body part pushing
-
-
-@dataclass(kw_only=True)
-class GroundTruth:
-    """What the simulator knows and the robot does not, at the last tick and over the run."""
-
-    distance_m: float = math.inf  # least robot-body surface distance now (< 0: overlap)
-    cp_distance_m: FloatArray = field(default_factory=lambda: np.full(0, math.inf))
-    contacts: tuple[ContactTruth, ...] = ()
-    person_joints: FloatArray | None = None  # (20, 3) true joints in W now
-    person_capsules: FloatArray | None = None  # (17, 7) body capsules in W now
-    min_distance_m: float = math.inf  # over the run
-    collision_ticks: int = 0  # ticks with any contact
-    depth_frames: int = 0
 
 
 class SimulatedCell:
@@ -84,6 +62,7 @@ class SimulatedCell:
         self.stiffness = config.contact.stiffness_n_m
         self.damping = config.contact.damping_n_s_m
         self.scripted_forces: tuple[PointForce, ...] = ()  # added to the person's contact forces
+        self.scripted_truth: tuple[ContactTruth, ...] = ()  # and their truth
         self.external_forces: tuple[PointForce, ...] = ()  # what the arm got at the last step
         self.truth = GroundTruth()
         self.max_tracking_error_rad = 0.0
@@ -184,7 +163,7 @@ class SimulatedCell:
     def _contact_forces(self, t: float, *, refresh: bool) -> tuple[PointForce, ...]:
         truth = self.truth
         person = self._person_at(t)
-        truth.contacts = ()
+        truth.contacts = self.scripted_truth
         if person is None:
             truth.person_joints = truth.person_capsules = None
             truth.distance_m = math.inf
@@ -215,21 +194,18 @@ class SimulatedCell:
         for i in active:
             link = robot.capsules[i].link
             point, force = self._points[i].copy(), self._forces[i].copy()
-            contacts.append(
-                ContactTruth(
-                    link=link, point_world=point, force_world=force, part=PART_NAMES[self._parts[i]]
-                )
-            )
             T = robot.link_pose(q, link)
             local = T[:3, :3].T @ (point - T[:3, 3])
-            forces.append(
-                PointForce(
-                    link=link,
-                    point_link_m=(local[0], local[1], local[2]),
-                    force_world_n=(force[0], force[1], force[2]),
-                )
+            contact = ContactTruth(
+                link=link,
+                point_link_m=(float(local[0]), float(local[1]), float(local[2])),
+                point_world_m=point,
+                force_world_n=force,
+                part=PART_NAMES[self._parts[i]],
             )
-        truth.contacts = tuple(contacts)
+            contacts.append(contact)
+            forces.append(contact.point_force())
+        truth.contacts = (*contacts, *self.scripted_truth)
         return tuple(forces)
 
 
