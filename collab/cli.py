@@ -18,7 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = ("collab.snapshot", "collab.calibrate")
 
 #: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
 #: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.
-EVAL_MODULES: tuple[str, ...] = ("collab.evals.contact",)
+EVAL_MODULES: tuple[str, ...] = ("collab.evals.contact", "collab.evals.depth")
 
 #: `collab bench NAME`: modules of the same shape as the eval suites.
 BENCH_MODULES: tuple[str, ...] = ("collab.benchmarks.depth",)

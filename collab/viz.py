@@ -10,6 +10,10 @@ Entity tree (design brief section 10):
   world/camera/image/depth     EncodedDepthImage (16-bit PNG, mm), at the depth rate and size
   world/contacts               Arrows3D: true contact forces on the robot (1 cm per N)
   plots/joints/{position,velocity,torque,tracking_error}   one series per joint, plot rate
+  world/obstacles              Points3D: the obstacle pixels back-projected (depth rate, subsampled)
+  world/camera/image/obstacles EncodedDepthImage: the obstacle image (self-filtered, background out)
+  world/repulsion              Arrows3D: each control point's repulsive velocity (pivot), scene rate
+  plots/depth_space/distance   each control point's depth-space distance [m], plot rate
   plots/truth/distance         true robot-person distance [m]; plots/truth/control_points each
   plots/mode                   the mode's index (see the series name), plot rate
   events                       TextLog: mode transitions with their cause, task events
@@ -31,6 +35,7 @@ import rerun.blueprint as rrb
 from collab.config import VizConfig
 from collab.modes import Mode, ModeChange
 from perception.camera import Camera, DepthFrame
+from perception.depth_perception import DepthPercept
 from perception.robot import RobotModel
 from perception.skeleton import BONES, Skeleton
 
@@ -47,6 +52,10 @@ _SKELETON_COLOR = (20, 220, 120)
 _CONTACT_COLOR = (255, 30, 30)
 FORCE_ARROW_M_PER_N = 0.01  # [m/N]
 _BONE_INDEX = np.array([[a, b] for a, b in BONES])
+_OBSTACLE_COLOR = (255, 220, 0)
+_REPULSION_COLOR = (200, 0, 255)
+MAX_OBSTACLE_POINTS = 4000  # obstacle points logged per frame (a subsample beyond that)
+REPULSION_ARROW_M_PER_M_S = 1.0  # [m] of arrow per [m/s] of repulsive velocity
 
 
 def depth_png(depth: FloatArray, downsample: int) -> bytes:
@@ -142,6 +151,7 @@ class RerunLogger:
         self._last_goal: object = None
         self._person_shown = False
         self._contacts_shown = False
+        self._skeleton_shown = False
 
     # --- the Logger protocol -------------------------------------------------------------------
 
@@ -180,6 +190,12 @@ class RerunLogger:
         self._has_person = session.cell is not None and session.cell.person is not None
         if session.cell is not None and session.cell.camera is not None:
             self._log_camera(session.cell.camera.camera)
+        names = [cp.name for cp in session.robot.control_points]
+        rec.log("plots/depth_space/distance", rr.SeriesLines(names=names), static=True)
+        self._ds_distance = _Columns("plots/depth_space/distance", len(names))
+        self._columns.append(self._ds_distance)
+        self._depth_percept: DepthPercept | None = None
+        self._control_points = session.robot.control_point_positions
         if self._has_person:
             names = [cp.name for cp in session.robot.control_points]
             rec.log("plots/truth/distance", rr.SeriesLines(names=["robot-person"]), static=True)
@@ -205,15 +221,22 @@ class RerunLogger:
                 )
                 cp = record.truth.cp_distance_m
                 self._cp_distance.add(tick, t, np.where(np.isfinite(cp), cp, np.nan))
+            if self._depth_percept is not None:
+                d = self._depth_percept.distance
+                self._ds_distance.add(tick, t, np.where(np.isfinite(d), d, np.nan))
             if full:
                 for columns in self._columns:
                     columns.flush(self.rec)
+        if record.depth is not None:
+            self._depth_percept = record.depth
         if tick % self.scene_every == 0:
             self._log_scene(record)
         observation = record.observation
         if observation.depth is not None and observation.t >= self._next_depth_t - 1e-9:
             self._next_depth_t = observation.t + self._depth_every_s
             self._log_depth(tick, observation.depth)
+            if record.depth is not None:
+                self._log_obstacles(tick, record.depth)
         if observation.skeleton is not None:
             self._log_skeleton(tick, observation.skeleton)
 
@@ -275,6 +298,17 @@ class RerunLogger:
                     [goal.position_m], radii=0.025, colors=(255, 60, 60), labels=[goal.name]
                 ),
             )
+        percept = self._depth_percept
+        if percept is not None:
+            pushed = np.linalg.norm(percept.repulsive_pivot, axis=1) > 1e-4
+            self.rec.log(
+                "world/repulsion",
+                rr.Arrows3D(
+                    origins=self._control_points(q)[pushed],
+                    vectors=percept.repulsive_pivot[pushed] * REPULSION_ARROW_M_PER_M_S,
+                    colors=_REPULSION_COLOR,
+                ),
+            )
         truth = record.truth
         if truth is None or not self._has_person:
             return
@@ -309,6 +343,7 @@ class RerunLogger:
         elif self._contacts_shown:
             self.rec.log("world/contacts", rr.Clear(recursive=False))
             self._contacts_shown = False
+        self._skeleton_shown = False
 
     def _log_camera(self, camera: Camera) -> None:
         self._camera = camera
@@ -338,13 +373,39 @@ class RerunLogger:
             ),
         )
 
+    def _log_obstacles(self, tick: int, percept: DepthPercept) -> None:
+        """The obstacle pixels: as an image beside the depth image, and as points in W."""
+        assert self._camera is not None
+        self._at(tick, percept.t)
+        k = self._camera.intrinsics
+        image = percept.obstacles.to_image(k.width, k.height)
+        self.rec.log(
+            "world/camera/image/obstacles",
+            rr.EncodedDepthImage(
+                blob=depth_png(image, self.config.depth_downsample),
+                media_type="image/png",
+                meter=1000.0,
+            ),
+        )
+        rows = percept.obstacles
+        n = len(rows.columns)
+        step = max(1, n // MAX_OBSTACLE_POINTS)
+        v = np.repeat(np.arange(k.height), np.diff(rows.row_start))[::step]
+        points = self._camera.back_project(
+            rows.columns[::step].astype(float), v.astype(float), rows.depths[::step]
+        )
+        self.rec.log("world/obstacles", rr.Points3D(points, radii=0.004, colors=_OBSTACLE_COLOR))
+
     def _log_skeleton(self, tick: int, skeleton: Skeleton | None) -> None:
         if skeleton is None or self._camera is None:
             return
         self._at(tick, skeleton.t)
         if not skeleton.tracked:
-            self.rec.log("world/person/skeleton", rr.Clear(recursive=True))
+            if self._skeleton_shown:
+                self.rec.log("world/person/skeleton", rr.Clear(recursive=True))
+            self._skeleton_shown = False
             return
+        self._skeleton_shown = True
         T = self._camera.T_world_camera
         world = skeleton.positions @ T[:3, :3].T + T[:3, 3]
         self.rec.log(
@@ -372,6 +433,9 @@ class RerunLogger:
                         origin="plots/joints/velocity", name="joint velocities [rad/s]"
                     ),
                     rrb.TimeSeriesView(origin="plots/joints/torque", name="motor torques [Nm]"),
+                    rrb.TimeSeriesView(
+                        origin="plots/depth_space", name="depth-space distances [m]"
+                    ),
                     rrb.TimeSeriesView(origin="plots/truth", name="true distances [m]"),
                     rrb.TimeSeriesView(origin="plots/mode", name="mode"),
                 ),

@@ -8,9 +8,10 @@ with depth d_o, the distance vector from P to O is
 all in the camera frame. When the obstacle is nearer the camera than P (d_o < d_p), the space
 hidden behind it may be occupied, so the worst case d_o := d_p is taken (the occlusion rule).
 Only pixels in P's region of surveillance are visited: the image window that a cube of side 2 rho
-centred on P projects to. With `frustum`, a pixel is a small frustum rather than a ray (the JINT
-2015 refinement): the lateral parts of v shrink by half a pixel's width at d_o. Distances are
-less the control point's radius.
+centred on P projects to. A control point is a ball of radius r (the body around it): distances
+are less r, and the region grows to a cube of side 2 (rho + r), so that it holds everything
+within rho of the ball. With `frustum`, a pixel is a small frustum rather than a ray (the JINT
+2015 refinement): the lateral parts of v shrink by half a pixel's width at d_o.
 
 Repulsion: the magnitude from the nearest obstacle point,
     |V| = V_max / (1 + exp((||D|| (2 / rho) - 1) alpha)),
@@ -162,7 +163,7 @@ def distances_reference(
         d_p = z
         p_x, p_y = fx * x / z + cx, fy * y / z + cy
         u0, u1, v0, v1 = surveillance_window.py_func(
-            x, y, z, params.rho_m, fx, fy, cx, cy, width, height
+            x, y, z, params.rho_m + radius, fx, fy, cx, cy, width, height
         )
         best = math.inf
         direction = np.zeros(3)
@@ -226,7 +227,7 @@ def _distances(
         radius = radii[i]
         reach = rho + radius  # obstacle points within rho of the point's surface count
         reach2 = reach * reach
-        u0, u1, v0, v1 = surveillance_window(x, y, z, rho, fx, fy, cx, cy, width, height)
+        u0, u1, v0, v1 = surveillance_window(x, y, z, reach, fx, fy, cx, cy, width, height)
         best2 = np.inf
         bx = by = bz = 0.0
         sx = sy = sz = 0.0

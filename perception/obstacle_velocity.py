@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 FloatArray = np.ndarray
@@ -41,6 +42,43 @@ def pivot(V_R: FloatArray, dV_R: FloatArray, *, dV_R_max: float, c: float) -> Fl
     v = nxa / norm
     gamma = beta + (beta - math.pi / 2) / (1.0 + math.exp(-(rate * (2.0 / dV_R_max) - 1.0) * c))
     return np.asarray(speed * (math.cos(gamma) * a + math.sin(gamma) * v))
+
+
+@numba.njit(cache=True)
+def pivot_all(
+    V_R: FloatArray, dV_R: FloatArray, dV_R_max: float, c: float
+) -> FloatArray:  # pragma: no cover
+    """`pivot` for every row (compiled: it runs on every depth frame for every control point)."""
+    out = V_R.copy()
+    half_pi = 0.5 * math.pi
+    for i in range(V_R.shape[0]):
+        vx, vy, vz = V_R[i, 0], V_R[i, 1], V_R[i, 2]
+        ax, ay, az = dV_R[i, 0], dV_R[i, 1], dV_R[i, 2]
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        rate = math.sqrt(ax * ax + ay * ay + az * az)
+        if speed == 0.0 or rate == 0.0:
+            continue
+        ax, ay, az = ax / rate, ay / rate, az / rate
+        cos_beta = (ax * vx + ay * vy + az * vz) / speed
+        beta = math.acos(min(max(cos_beta, -1.0), 1.0))
+        if beta >= half_pi:
+            continue
+        # v = (n x a) / |n x a| with n = a x r: the part of r across a, normalised
+        px, py, pz = (
+            vx / speed - cos_beta * ax,
+            vy / speed - cos_beta * ay,
+            vz / speed - cos_beta * az,
+        )
+        norm = math.sqrt(px * px + py * py + pz * pz)
+        if norm < 1e-12:
+            continue
+        px, py, pz = px / norm, py / norm, pz / norm
+        gamma = beta + (beta - half_pi) / (1.0 + math.exp(-(rate * (2.0 / dV_R_max) - 1.0) * c))
+        cg, sg = math.cos(gamma), math.sin(gamma)
+        out[i, 0] = speed * (cg * ax + sg * px)
+        out[i, 1] = speed * (cg * ay + sg * py)
+        out[i, 2] = speed * (cg * az + sg * pz)
+    return out
 
 
 class PivotFilter:
@@ -77,7 +115,4 @@ class PivotFilter:
         lost = ~np.any(V_R != 0.0, axis=1) | ~np.any(self._last != 0.0, axis=1)
         self._rate[lost] = 0.0
         self._last, self._t = V_R.copy(), t
-        out = V_R.copy()
-        for i in np.nonzero(np.any(self._rate != 0.0, axis=1))[0]:
-            out[i] = pivot(V_R[i], self._rate[i], dV_R_max=self.dV_R_max, c=self.c)
-        return out
+        return np.asarray(pivot_all(V_R, self._rate, self.dV_R_max, self.c))

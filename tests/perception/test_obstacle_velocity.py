@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from perception.obstacle_velocity import PivotFilter, pivot
+from perception.obstacle_velocity import PivotFilter, pivot, pivot_all
 
 
 def angle(a: np.ndarray, b: np.ndarray) -> float:
@@ -57,3 +57,12 @@ def test_the_filter_smooths_the_rate_and_forgets_it_when_the_obstacle_goes() -> 
     assert 0 < rate[1] < raw  # smoothed, not the raw difference
     f.update(2 / 30, np.zeros((1, 3)))
     np.testing.assert_allclose(f.rate[0], 0.0)
+
+
+def test_the_compiled_pivot_equals_the_plain_one() -> None:
+    rng = np.random.default_rng(1)
+    V, dV = rng.normal(size=(400, 3)), rng.normal(size=(400, 3)) * rng.uniform(0.0, 4.0, (400, 1))
+    V[::7] = 0.0
+    dV[::5] = 0.0
+    expected = np.array([pivot(v, d, dV_R_max=1.0, c=6.0) for v, d in zip(V, dV, strict=True)])
+    np.testing.assert_allclose(pivot_all(V, dV, 1.0, 6.0), expected, atol=1e-12)
