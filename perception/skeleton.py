@@ -10,7 +10,9 @@ Files read here:
   instance at its action point, microseconds = tick / 49.875.
 
 Frames: the Kinect skeleton space has y up and z pointing away from the sensor, so x points to
-the sensor's left. `T_camera_kinect` maps it to the camera's optical frame (x right, y down).
+the sensor's left. `T_camera_kinect` maps it to the camera's optical frame (x right, y down);
+`T_zup_kinect` to a z-up frame at the sensor (x away from it, y to its left, z up), the frame in
+which the gesture recognizer reads a Kinect recording when no calibration to the world is known.
 """
 
 from __future__ import annotations
@@ -84,6 +86,12 @@ BONES: tuple[tuple[Joint, Joint], ...] = (
 #: Kinect skeleton space (x sensor's left, y up, z away) -> camera optical frame (x right, y down).
 T_camera_kinect = np.diag([-1.0, -1.0, 1.0, 1.0])
 T_camera_kinect.setflags(write=False)
+
+#: Kinect skeleton space -> a z-up frame at the sensor: x_zup = z_K, y_zup = x_K, z_zup = y_K.
+T_zup_kinect = np.array(
+    [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+)
+T_zup_kinect.setflags(write=False)
 
 TAG_TICKS_PER_US = 49.875  # tagstream ticks per microsecond (MSRC-12)
 KINECT_COLUMNS = 1 + 4 * N_JOINTS  # 81

@@ -1,0 +1,181 @@
+"""Body features for gestures: the body frame, the body's size, each arm's pose and hand speed.
+
+The recognizer reads skeletons in a z-up frame. Every feature is measured in the person's own
+frame (origin at the shoulders, up = z, forward = the horizontal normal of the shoulder and hip
+lines) and divided by the person's size, so it does not change with where the person stands,
+which way they face or how tall they are. The size is the torso length (hip centre to shoulder
+centre, about 0.25 of body height), low-pass filtered over the frames seen so far.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from perception.skeleton import Joint, Skeleton
+
+FloatArray = np.ndarray
+
+_BODY_JOINTS = np.array(
+    [Joint.HIP_CENTER, Joint.SHOULDER_CENTER, Joint.HEAD, Joint.SHOULDER_LEFT, Joint.SHOULDER_RIGHT]
+)
+_ARM_JOINTS = {
+    "left": (Joint.SHOULDER_LEFT, Joint.ELBOW_LEFT, Joint.WRIST_LEFT, Joint.HAND_LEFT),
+    "right": (Joint.SHOULDER_RIGHT, Joint.ELBOW_RIGHT, Joint.WRIST_RIGHT, Joint.HAND_RIGHT),
+}
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True, kw_only=True)
+class BodyConfig:
+    """How the body features are measured."""
+
+    min_confidence: float = 0.5  # [-] a joint below this counts as not seen
+    size_time_constant_s: float = 2.0  # [s] low-pass of the body size and arm lengths
+    speed_time_constant_s: float = 0.08  # [s] low-pass of the hand speeds
+    max_gap_s: float = 0.3  # [s] a longer dropout restarts the speed filters
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.min_confidence <= 1.0:
+            raise ValueError("min_confidence must be in [0, 1]")
+        if self.size_time_constant_s <= 0 or self.speed_time_constant_s <= 0:
+            raise ValueError("time constants must be > 0 [s]")
+        if self.max_gap_s <= 0:
+            raise ValueError("max_gap_s must be > 0 [s]")
+
+
+class ArmFeatures(NamedTuple):
+    """One arm at one frame; lengths divided by the body size."""
+
+    valid: bool  # the arm's joints are seen
+    hand: FloatArray  # [m] (3,) hand position in the skeleton's frame
+    shoulder: FloatArray  # [m] (3,)
+    up: float  # [-] hand height above the head
+    above_shoulder: float  # [-] hand height above the shoulder
+    to_head: float  # [-] hand-head distance
+    forward: float  # [-] hand ahead of the shoulder, along the body's forward direction
+    outward: float  # [-] hand out from the shoulder, away from the body's midline
+    extension: float  # [-] shoulder-wrist distance / (upper arm + forearm): 1 = straight arm
+    elbow_up: float  # [-] elbow height above the shoulder
+    speed: float  # [1/s] hand speed, low-pass filtered
+    rise: float  # [1/s] hand's vertical velocity (up > 0), low-pass filtered
+
+
+class BodyFeatures(NamedTuple):
+    """The body at one frame."""
+
+    t: float  # [s]
+    valid: bool  # tracked, and the torso, head and shoulders are seen
+    size: float  # [m] torso length (filtered)
+    forward: FloatArray  # (3,) unit horizontal vector the person faces
+    head: FloatArray  # [m] (3,)
+    left: ArmFeatures
+    right: ArmFeatures
+
+
+_NAN3 = np.full(3, np.nan)
+_NAN3.setflags(write=False)
+_NO_ARM = ArmFeatures(False, _NAN3, _NAN3, *(math.nan,) * 9)
+
+
+class BodyTracker:
+    """Turns skeletons into body features; keeps the filtered size, arm lengths and speeds."""
+
+    def __init__(self, config: BodyConfig | None = None) -> None:
+        self.config = config or BodyConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self._size = math.nan  # [m]
+        self._reach = {"left": math.nan, "right": math.nan}  # [m] upper arm + forearm
+        self._last_hand: dict[str, FloatArray | None] = {"left": None, "right": None}
+        self._last_t = {"left": -math.inf, "right": -math.inf}  # [s]
+        self._speed = {"left": math.nan, "right": math.nan}  # [m/s]
+        self._rise = {"left": math.nan, "right": math.nan}  # [m/s]
+        self._last_body_t = -math.inf  # [s]
+
+    def update(self, skeleton: Skeleton) -> BodyFeatures:
+        cfg = self.config
+        t = skeleton.t
+        p = skeleton.positions
+        seen = skeleton.confidence >= cfg.min_confidence
+        if not skeleton.tracked or not seen[_BODY_JOINTS].all():
+            return BodyFeatures(t, False, self._size, _NAN3, _NAN3, _NO_ARM, _NO_ARM)
+        hip, neck, head = p[Joint.HIP_CENTER], p[Joint.SHOULDER_CENTER], p[Joint.HEAD]
+        torso = float(np.linalg.norm(neck - hip))
+        if torso < 1e-3:
+            return BodyFeatures(t, False, self._size, _NAN3, _NAN3, _NO_ARM, _NO_ARM)
+        dt = t - self._last_body_t
+        self._size = _low_pass(self._size, torso, dt, cfg.size_time_constant_s)
+        self._last_body_t = t
+        across = (p[Joint.SHOULDER_LEFT] - p[Joint.SHOULDER_RIGHT]) + (
+            p[Joint.HIP_LEFT] - p[Joint.HIP_RIGHT]
+        )
+        forward = np.cross(across, _UP)
+        forward[2] = 0.0
+        norm = float(np.linalg.norm(forward))
+        forward = forward / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
+        left_dir = np.cross(_UP, forward)
+        size = self._size
+        arms = {}
+        for side, sign in (("left", 1.0), ("right", -1.0)):
+            arms[side] = self._arm(side, p, seen, t, head, forward, sign * left_dir, size)
+        return BodyFeatures(t, True, size, forward, head, arms["left"], arms["right"])
+
+    def _arm(
+        self,
+        side: str,
+        p: FloatArray,
+        seen: FloatArray,
+        t: float,
+        head: FloatArray,
+        forward: FloatArray,
+        outward: FloatArray,
+        size: float,
+    ) -> ArmFeatures:
+        cfg = self.config
+        s_j, e_j, w_j, h_j = _ARM_JOINTS[side]
+        if not (seen[e_j] and seen[w_j] and seen[h_j]):
+            self._last_hand[side] = None
+            return _NO_ARM
+        shoulder, elbow, wrist, hand = p[s_j], p[e_j], p[w_j], p[h_j]
+        reach = float(np.linalg.norm(elbow - shoulder) + np.linalg.norm(wrist - elbow))
+        dt = t - self._last_t[side]
+        self._reach[side] = _low_pass(self._reach[side], reach, dt, cfg.size_time_constant_s)
+        last = self._last_hand[side]
+        if last is None or dt > cfg.max_gap_s or dt <= 0:
+            self._speed[side] = self._rise[side] = math.nan
+        else:
+            step = hand - last
+            tau = cfg.speed_time_constant_s
+            speed = float(np.linalg.norm(step)) / dt
+            self._speed[side] = _low_pass(self._speed[side], speed, dt, tau)
+            self._rise[side] = _low_pass(self._rise[side], float(step[2]) / dt, dt, tau)
+        self._last_hand[side] = hand
+        self._last_t[side] = t
+        from_shoulder = hand - shoulder
+        return ArmFeatures(
+            True,
+            hand,
+            shoulder,
+            float(hand[2] - head[2]) / size,
+            float(from_shoulder[2]) / size,
+            float(np.linalg.norm(hand - head)) / size,
+            float(from_shoulder @ forward) / size,
+            float(from_shoulder @ outward) / size,
+            float(np.linalg.norm(wrist - shoulder)) / self._reach[side],
+            float(elbow[2] - shoulder[2]) / size,
+            self._speed[side] / size,
+            self._rise[side] / size,
+        )
+
+
+def _low_pass(previous: float, value: float, dt: float, time_constant: float) -> float:
+    """First-order low-pass; starts at the first value (NaN previous or an infinite dt)."""
+    if math.isnan(previous) or not math.isfinite(dt):
+        return value
+    alpha = 1.0 - math.exp(-max(dt, 0.0) / time_constant)
+    return previous + alpha * (value - previous)
