@@ -35,7 +35,7 @@ class BodyConfig:
 
     min_confidence: float = 0.5  # [-] a joint below this counts as not seen
     size_time_constant_s: float = 2.0  # [s] low-pass of the body size and arm lengths
-    speed_time_constant_s: float = 0.08  # [s] low-pass of the hand speeds
+    speed_time_constant_s: float = 0.08  # [s] low-pass of the hand velocities
     max_gap_s: float = 0.3  # [s] a longer dropout restarts the speed filters
 
     def __post_init__(self) -> None:
@@ -60,7 +60,7 @@ class ArmFeatures(NamedTuple):
     outward: float  # [-] hand out from the shoulder, away from the body's midline
     extension: float  # [-] shoulder-wrist distance / (upper arm + forearm): 1 = straight arm
     elbow_up: float  # [-] elbow height above the shoulder
-    speed: float  # [1/s] hand speed, low-pass filtered
+    speed: float  # [1/s] hand speed (of the low-pass filtered velocity)
     rise: float  # [1/s] hand's vertical velocity (up > 0), low-pass filtered
 
 
@@ -93,8 +93,7 @@ class BodyTracker:
         self._reach = {"left": math.nan, "right": math.nan}  # [m] upper arm + forearm
         self._last_hand: dict[str, FloatArray | None] = {"left": None, "right": None}
         self._last_t = {"left": -math.inf, "right": -math.inf}  # [s]
-        self._speed = {"left": math.nan, "right": math.nan}  # [m/s]
-        self._rise = {"left": math.nan, "right": math.nan}  # [m/s]
+        self._velocity: dict[str, FloatArray | None] = {"left": None, "right": None}  # [m/s]
         self._last_body_t = -math.inf  # [s]
 
     def update(self, skeleton: Skeleton) -> BodyFeatures:
@@ -147,15 +146,20 @@ class BodyTracker:
         self._reach[side] = _low_pass(self._reach[side], reach, dt, cfg.size_time_constant_s)
         last = self._last_hand[side]
         if last is None or dt > cfg.max_gap_s or dt <= 0:
-            self._speed[side] = self._rise[side] = math.nan
+            self._velocity[side] = None
         else:
-            step = hand - last
-            tau = cfg.speed_time_constant_s
-            speed = float(np.linalg.norm(step)) / dt
-            self._speed[side] = _low_pass(self._speed[side], speed, dt, tau)
-            self._rise[side] = _low_pass(self._rise[side], float(step[2]) / dt, dt, tau)
+            step = (hand - last) / dt
+            previous = self._velocity[side]
+            if previous is None:
+                self._velocity[side] = step
+            else:
+                alpha = 1.0 - math.exp(-dt / cfg.speed_time_constant_s)
+                self._velocity[side] = previous + alpha * (step - previous)
         self._last_hand[side] = hand
         self._last_t[side] = t
+        velocity = self._velocity[side]
+        speed = math.nan if velocity is None else float(np.linalg.norm(velocity))
+        rise = math.nan if velocity is None else float(velocity[2])
         from_shoulder = hand - shoulder
         return ArmFeatures(
             True,
@@ -168,8 +172,8 @@ class BodyTracker:
             float(from_shoulder @ outward) / size,
             float(np.linalg.norm(wrist - shoulder)) / self._reach[side],
             float(elbow[2] - shoulder[2]) / size,
-            self._speed[side] / size,
-            self._rise[side] / size,
+            speed / size,
+            rise / size,
         )
 
 

@@ -19,7 +19,7 @@ def _start_hold() -> HoldConfig:
 
 
 def _stop_hold() -> HoldConfig:
-    return HoldConfig(min_hold_s=0.0, settle_s=0.1, max_hold_s=1.0)
+    return HoldConfig(min_hold_s=0.7, settle_s=0.1, max_hold_s=1.2)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -43,7 +43,7 @@ class StopConfig:
     hands_above_head: float = -0.3  # [-] body sizes, both hands
     elbows_above_shoulders: float = 0.1  # [-] body sizes, both elbows
     hysteresis: float = 0.1  # [-] body sizes
-    settle_speed_1_s: float = 0.8  # [1/s] body sizes per second, both hands
+    settle_speed_1_s: float = 1.5  # [1/s] body sizes per second, both hands
     lifted_within_s: float = 1.0  # [s] both hands were below the shoulders this recently
     hold: HoldConfig = field(default_factory=_stop_hold)
 

@@ -9,9 +9,11 @@ from typing import Any, Protocol
 from perception.gesture_features import BodyConfig, BodyFeatures, BodyTracker
 from perception.gesture_hold import Detection
 from perception.gesture_poses import StartConfig, StartDetector, StopConfig, StopDetector
+from perception.gesture_reach import HandoverConfig, HandoverDetector, PointConfig, PointDetector
+from perception.gesture_wave import WaveConfig, WaveDetector
 from perception.skeleton import Skeleton
 
-BUILT_IN = ("start", "stop")
+BUILT_IN = ("start", "stop", "point", "handover", "wave")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -32,6 +34,9 @@ class RecognizerConfig:
     body: BodyConfig = field(default_factory=BodyConfig)
     start: StartConfig = field(default_factory=StartConfig)
     stop: StopConfig = field(default_factory=StopConfig)
+    point: PointConfig = field(default_factory=PointConfig)
+    handover: HandoverConfig = field(default_factory=HandoverConfig)
+    wave: WaveConfig = field(default_factory=WaveConfig)
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.gestures) - set(BUILT_IN))
@@ -59,6 +64,9 @@ class GestureRecognizer:
         available: dict[str, _Detector] = {
             "start": StartDetector(cfg.start),
             "stop": StopDetector(cfg.stop),
+            "point": PointDetector(cfg.point),
+            "handover": HandoverDetector(cfg.handover),
+            "wave": WaveDetector(cfg.wave),
         }
         self.detectors: dict[str, _Detector] = {name: available[name] for name in cfg.gestures}
         self.last_body: BodyFeatures | None = None
