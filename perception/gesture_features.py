@@ -19,14 +19,20 @@ from perception.skeleton import Joint, Skeleton
 
 FloatArray = np.ndarray
 
-_BODY_JOINTS = np.array(
-    [Joint.HIP_CENTER, Joint.SHOULDER_CENTER, Joint.HEAD, Joint.SHOULDER_LEFT, Joint.SHOULDER_RIGHT]
+_BODY_JOINTS = (
+    Joint.HIP_CENTER,
+    Joint.SHOULDER_CENTER,
+    Joint.HEAD,
+    Joint.SHOULDER_LEFT,
+    Joint.SHOULDER_RIGHT,
+    Joint.HIP_LEFT,
+    Joint.HIP_RIGHT,
 )
+_ACROSS_JOINTS = (Joint.SHOULDER_LEFT, Joint.SHOULDER_RIGHT, Joint.HIP_LEFT, Joint.HIP_RIGHT)
 _ARM_JOINTS = {
     "left": (Joint.SHOULDER_LEFT, Joint.ELBOW_LEFT, Joint.WRIST_LEFT, Joint.HAND_LEFT),
     "right": (Joint.SHOULDER_RIGHT, Joint.ELBOW_RIGHT, Joint.WRIST_RIGHT, Joint.HAND_RIGHT),
 }
-_UP = np.array([0.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -91,48 +97,50 @@ class BodyTracker:
     def reset(self) -> None:
         self._size = math.nan  # [m]
         self._reach = {"left": math.nan, "right": math.nan}  # [m] upper arm + forearm
-        self._last_hand: dict[str, FloatArray | None] = {"left": None, "right": None}
+        self._last_hand: dict[str, list[float] | None] = {"left": None, "right": None}  # [m]
         self._last_t = {"left": -math.inf, "right": -math.inf}  # [s]
-        self._velocity: dict[str, FloatArray | None] = {"left": None, "right": None}  # [m/s]
+        self._velocity: dict[str, list[float] | None] = {"left": None, "right": None}  # [m/s]
         self._last_body_t = -math.inf  # [s]
 
     def update(self, skeleton: Skeleton) -> BodyFeatures:
+        # Plain floats rather than numpy: a frame is 20 small vectors, where numpy's per-call
+        # overhead would dominate (see bench/gestures.py).
         cfg = self.config
         t = skeleton.t
-        p = skeleton.positions
-        seen = skeleton.confidence >= cfg.min_confidence
-        if not skeleton.tracked or not seen[_BODY_JOINTS].all():
+        seen = [c >= cfg.min_confidence for c in skeleton.confidence.tolist()]
+        if not skeleton.tracked or not all(seen[j] for j in _BODY_JOINTS):
             return BodyFeatures(t, False, self._size, _NAN3, _NAN3, _NO_ARM, _NO_ARM)
-        hip, neck, head = p[Joint.HIP_CENTER], p[Joint.SHOULDER_CENTER], p[Joint.HEAD]
-        torso = float(np.linalg.norm(neck - hip))
+        q = skeleton.positions.tolist()
+        hip, neck, head = q[Joint.HIP_CENTER], q[Joint.SHOULDER_CENTER], q[Joint.HEAD]
+        torso = _distance(neck, hip)
         if torso < 1e-3:
             return BodyFeatures(t, False, self._size, _NAN3, _NAN3, _NO_ARM, _NO_ARM)
         dt = t - self._last_body_t
         self._size = _low_pass(self._size, torso, dt, cfg.size_time_constant_s)
         self._last_body_t = t
-        across = (p[Joint.SHOULDER_LEFT] - p[Joint.SHOULDER_RIGHT]) + (
-            p[Joint.HIP_LEFT] - p[Joint.HIP_RIGHT]
-        )
-        forward = np.cross(across, _UP)
-        forward[2] = 0.0
-        norm = float(np.linalg.norm(forward))
-        forward = forward / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
-        left_dir = np.cross(_UP, forward)
+        sl, sr, hl, hr = (q[j] for j in _ACROSS_JOINTS)
+        across_x = sl[0] - sr[0] + hl[0] - hr[0]
+        across_y = sl[1] - sr[1] + hl[1] - hr[1]
+        # forward = across x up, made horizontal; left = up x forward
+        norm = math.hypot(across_x, across_y)
+        fx, fy = (across_y / norm, -across_x / norm) if norm > 1e-6 else (1.0, 0.0)
         size = self._size
-        arms = {}
-        for side, sign in (("left", 1.0), ("right", -1.0)):
-            arms[side] = self._arm(side, p, seen, t, head, forward, sign * left_dir, size)
-        return BodyFeatures(t, True, size, forward, head, arms["left"], arms["right"])
+        positions = skeleton.positions
+        left = self._arm("left", q, positions, seen, t, head, (fx, fy), (-fy, fx), size)
+        right = self._arm("right", q, positions, seen, t, head, (fx, fy), (fy, -fx), size)
+        forward = np.array([fx, fy, 0.0])
+        return BodyFeatures(t, True, size, forward, positions[Joint.HEAD], left, right)
 
     def _arm(
         self,
         side: str,
-        p: FloatArray,
-        seen: FloatArray,
+        q: list[list[float]],
+        positions: FloatArray,
+        seen: list[bool],
         t: float,
-        head: FloatArray,
-        forward: FloatArray,
-        outward: FloatArray,
+        head: list[float],
+        forward: tuple[float, float],
+        outward: tuple[float, float],
         size: float,
     ) -> ArmFeatures:
         cfg = self.config
@@ -140,41 +148,45 @@ class BodyTracker:
         if not (seen[e_j] and seen[w_j] and seen[h_j]):
             self._last_hand[side] = None
             return _NO_ARM
-        shoulder, elbow, wrist, hand = p[s_j], p[e_j], p[w_j], p[h_j]
-        reach = float(np.linalg.norm(elbow - shoulder) + np.linalg.norm(wrist - elbow))
+        shoulder, elbow, wrist, hand = q[s_j], q[e_j], q[w_j], q[h_j]
+        reach = _distance(elbow, shoulder) + _distance(wrist, elbow)
         dt = t - self._last_t[side]
         self._reach[side] = _low_pass(self._reach[side], reach, dt, cfg.size_time_constant_s)
         last = self._last_hand[side]
+        velocity = self._velocity[side]
         if last is None or dt > cfg.max_gap_s or dt <= 0:
-            self._velocity[side] = None
+            velocity = None
         else:
-            step = (hand - last) / dt
-            previous = self._velocity[side]
-            if previous is None:
-                self._velocity[side] = step
+            step = [(a - b) / dt for a, b in zip(hand, last, strict=True)]
+            if velocity is None:
+                velocity = step
             else:
                 alpha = 1.0 - math.exp(-dt / cfg.speed_time_constant_s)
-                self._velocity[side] = previous + alpha * (step - previous)
+                velocity = [v + alpha * (s - v) for v, s in zip(velocity, step, strict=True)]
+        self._velocity[side] = velocity
         self._last_hand[side] = hand
         self._last_t[side] = t
-        velocity = self._velocity[side]
-        speed = math.nan if velocity is None else float(np.linalg.norm(velocity))
-        rise = math.nan if velocity is None else float(velocity[2])
-        from_shoulder = hand - shoulder
+        speed = math.nan if velocity is None else math.hypot(*velocity)
+        rise = math.nan if velocity is None else velocity[2]
+        dx, dy, dz = hand[0] - shoulder[0], hand[1] - shoulder[1], hand[2] - shoulder[2]
         return ArmFeatures(
             True,
-            hand,
-            shoulder,
-            float(hand[2] - head[2]) / size,
-            float(from_shoulder[2]) / size,
-            float(np.linalg.norm(hand - head)) / size,
-            float(from_shoulder @ forward) / size,
-            float(from_shoulder @ outward) / size,
-            float(np.linalg.norm(wrist - shoulder)) / self._reach[side],
-            float(elbow[2] - shoulder[2]) / size,
+            positions[h_j],
+            positions[s_j],
+            (hand[2] - head[2]) / size,
+            dz / size,
+            _distance(hand, head) / size,
+            (dx * forward[0] + dy * forward[1]) / size,
+            (dx * outward[0] + dy * outward[1]) / size,
+            _distance(wrist, shoulder) / self._reach[side],
+            (elbow[2] - shoulder[2]) / size,
             speed / size,
             rise / size,
         )
+
+
+def _distance(a: list[float], b: list[float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 def _low_pass(previous: float, value: float, dt: float, time_constant: float) -> float:

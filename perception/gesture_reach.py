@@ -22,7 +22,18 @@ FloatArray = np.ndarray
 
 
 def _still_hold() -> HoldConfig:
-    return HoldConfig(min_hold_s=0.5, settle_s=0.3, max_hold_s=1.5, refractory_s=1.5)
+    # Held still is the gesture: no firing on time alone (max_hold_s infinite).
+    return HoldConfig(min_hold_s=0.5, settle_s=0.3, max_hold_s=math.inf, refractory_s=1.5)
+
+
+def _first(
+    found: list[Detection | None], last_event_t: float, refractory_s: float
+) -> Detection | None:
+    """The first arm's detection, unless either arm fired within the refractory period."""
+    event = next((d for d in found if d is not None), None)
+    if event is None or event.t - last_event_t < refractory_s:
+        return None
+    return event
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -35,7 +46,7 @@ class PointConfig:
     max_depression_deg: float = 70.0  # [deg] not hanging straight down
     min_forward: float = 0.4  # [-] body sizes, the hand held out ahead of the shoulder
     max_range_m: float = 3.0  # [m] the target within this of the person, horizontally
-    settle_speed_1_s: float = 0.5  # [1/s] body sizes per second
+    settle_speed_1_s: float = 0.8  # [1/s] body sizes per second
     joint_sigma_m: float = 0.02  # [m] the tracker's accuracy, a floor under measured jitter
     hysteresis: float = 0.05  # [-] extension
     hold: HoldConfig = field(default_factory=_still_hold)
@@ -52,7 +63,7 @@ class HandoverConfig:
     highest: float = 0.2  # [-] body sizes
     point_extension: float = 0.9  # [-] a straight arm aimed down is a point, not a handover
     point_depression_deg: float = 10.0  # [deg]
-    settle_speed_1_s: float = 0.5  # [1/s] body sizes per second
+    settle_speed_1_s: float = 0.8  # [1/s] body sizes per second
     hysteresis: float = 0.1  # [-] body sizes
     hold: HoldConfig = field(default_factory=_still_hold)
 
@@ -100,20 +111,24 @@ class PointDetector:
         self.holds = {side: PoseHold(self.config.hold) for side in ("left", "right")}
         self.hand_jitter = {side: _Jitter() for side in ("left", "right")}
         self.head_jitter = {side: _Jitter() for side in ("left", "right")}
+        self.last_event_t = -math.inf  # [s] either arm
 
     def reset(self) -> None:
+        self.last_event_t = -math.inf
         for side in self.holds:
             self.holds[side].reset()
             self.hand_jitter[side] = _Jitter()
             self.head_jitter[side] = _Jitter()
 
     def update(self, body: BodyFeatures) -> Detection | None:
-        found = None
-        for side, arm, other in (("left", body.left, body.right), ("right", body.right, body.left)):
-            event = self._arm(body, side, arm, other)
-            if event is not None and found is None:
-                found = event
-        return found
+        found = [
+            self._arm(body, "left", body.left, body.right),
+            self._arm(body, "right", body.right, body.left),
+        ]
+        event = _first(found, self.last_event_t, self.config.hold.refractory_s)
+        if event is not None:
+            self.last_event_t = event.t
+        return event
 
     def _arm(
         self, body: BodyFeatures, side: str, arm: ArmFeatures, other: ArmFeatures
@@ -186,18 +201,19 @@ class HandoverDetector:
         self.config = config or HandoverConfig()
         self.holds = {side: PoseHold(self.config.hold) for side in ("left", "right")}
         self.robot = np.asarray(self.config.robot_position_m, dtype=float)
+        self.last_event_t = -math.inf  # [s] either arm
 
     def reset(self) -> None:
+        self.last_event_t = -math.inf
         for hold in self.holds.values():
             hold.reset()
 
     def update(self, body: BodyFeatures) -> Detection | None:
-        found = None
-        for side, arm in (("left", body.left), ("right", body.right)):
-            event = self._arm(body, side, arm)
-            if event is not None and found is None:
-                found = event
-        return found
+        found = [self._arm(body, "left", body.left), self._arm(body, "right", body.right)]
+        event = _first(found, self.last_event_t, self.config.hold.refractory_s)
+        if event is not None:
+            self.last_event_t = event.t
+        return event
 
     def _arm(self, body: BodyFeatures, side: str, arm: ArmFeatures) -> Detection | None:
         cfg = self.config
@@ -208,10 +224,11 @@ class HandoverDetector:
         slack = cfg.hysteresis if hold.in_pose else 0.0
         out = (arm.hand - arm.shoulder)[:2]
         to_robot = (self.robot - arm.shoulder)[:2]
-        distance = float(np.hypot(*to_robot))
+        distance = math.hypot(float(to_robot[0]), float(to_robot[1]))
         toward = to_robot / distance if distance > 1e-6 else np.zeros(2)
         reach = float(out @ toward) / body.size
-        angle = math.degrees(math.atan2(abs(float(np.cross(toward, out))), float(out @ toward)))
+        across = float(toward[0] * out[1] - toward[1] * out[0])
+        angle = math.degrees(math.atan2(abs(across), float(out @ toward)))
         pointing = (
             arm.extension >= cfg.point_extension
             and _depression_deg(arm) >= cfg.point_depression_deg
