@@ -42,7 +42,7 @@ class PointConfig:
 
     table_height_m: float = 0.0  # [m] the table top, z in the skeleton's frame
     min_extension: float = 0.9  # [-] shoulder-wrist / arm length
-    min_depression_deg: float = 10.0  # [deg] the arm below the horizontal
+    min_depression_deg: float = 5.0  # [deg] the arm below the horizontal
     max_depression_deg: float = 70.0  # [deg] not hanging straight down
     min_forward: float = 0.4  # [-] body sizes, the hand held out ahead of the shoulder
     max_range_m: float = 3.0  # [m] the target within this of the person, horizontally
@@ -62,7 +62,7 @@ class HandoverConfig:
     lowest: float = -1.0  # [-] body sizes, hand height relative to the shoulder
     highest: float = 0.2  # [-] body sizes
     point_extension: float = 0.9  # [-] a straight arm aimed down is a point, not a handover
-    point_depression_deg: float = 10.0  # [deg]
+    point_depression_deg: float = 5.0  # [deg]
     settle_speed_1_s: float = 0.8  # [1/s] body sizes per second
     hysteresis: float = 0.1  # [-] body sizes
     hold: HoldConfig = field(default_factory=_still_hold)

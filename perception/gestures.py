@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -10,6 +10,7 @@ from perception.gesture_features import BodyConfig, BodyFeatures, BodyTracker
 from perception.gesture_hold import Detection
 from perception.gesture_poses import StartConfig, StartDetector, StopConfig, StopDetector
 from perception.gesture_reach import HandoverConfig, HandoverDetector, PointConfig, PointDetector
+from perception.gesture_templates import GestureTemplate, TemplateDetector
 from perception.gesture_wave import WaveConfig, WaveDetector
 from perception.skeleton import Skeleton
 
@@ -51,13 +52,17 @@ class _Detector(Protocol):
 
 
 class GestureRecognizer:
-    """Recognises the built-in gestures in a stream of skeletons (z-up frame).
+    """Recognises the built-in gestures and enrolled ones in a stream of skeletons (z-up frame).
 
     Constant work per frame, no I/O. Feed every frame, tracked or not: untracked frames and
     unseen joints are dropouts, which a pose survives for up to `max_gap_s`.
     """
 
-    def __init__(self, config: RecognizerConfig | None = None) -> None:
+    def __init__(
+        self,
+        config: RecognizerConfig | None = None,
+        templates: Sequence[GestureTemplate] = (),
+    ) -> None:
         self.config = config or RecognizerConfig()
         cfg = self.config
         self.body = BodyTracker(cfg.body)
@@ -69,6 +74,10 @@ class GestureRecognizer:
             "wave": WaveDetector(cfg.wave),
         }
         self.detectors: dict[str, _Detector] = {name: available[name] for name in cfg.gestures}
+        for template in templates:
+            if template.name in available or template.name in self.detectors:
+                raise ValueError(f"gesture {template.name!r} is already defined")
+            self.detectors[template.name] = TemplateDetector(template)
         self.last_body: BodyFeatures | None = None
 
     @property

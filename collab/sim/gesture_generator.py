@@ -25,6 +25,7 @@ Goals = dict[str, tuple[FloatArray, FloatArray]]  # side -> (wrist goal, elbow p
 
 GESTURES = ("start", "stop", "point", "handover", "wave")
 DISTRACTORS = ("idle", "walk", "scratch_head", "reach_up", "clap")
+CUSTOM = ("circle",)  # not built in: for enrolment
 RATE_HZ = 30.0  # [Hz] the Kinect's frame rate
 _SIGN = {"left": 1.0, "right": -1.0}
 
@@ -53,12 +54,12 @@ class _Script:
 
 
 def random_person(rng: np.random.Generator) -> Person:
-    """Anyone from a child to a tall adult, somewhere in front of the robot, roughly facing it."""
+    """A short to a tall adult, somewhere in front of the robot, roughly facing it."""
     distance = rng.uniform(1.0, 2.0)  # [m]
     bearing = rng.uniform(-0.6, 0.6)  # [rad]
     x, y = distance * math.cos(bearing), distance * math.sin(bearing)
     facing = math.atan2(-y, -x) + rng.uniform(-0.3, 0.3)
-    return Person(height_m=rng.uniform(1.2, 1.95), position_m=(x, y), yaw_rad=facing)
+    return Person(height_m=rng.uniform(1.45, 1.95), position_m=(x, y), yaw_rad=facing)
 
 
 def generate(
@@ -75,7 +76,7 @@ def generate(
     table_height_m: float = 0.0,  # [m] where `point` aims, z in W
     robot_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0),  # [m] `handover` reaches here
 ) -> GeneratedGesture:
-    """A sequence of one gesture (GESTURES) or distractor (DISTRACTORS)."""
+    """A sequence of one gesture (GESTURES), distractor (DISTRACTORS) or custom (CUSTOM)."""
     if kind not in _SCRIPTS:
         raise ValueError(f"unknown gesture {kind!r}; valid: {', '.join(_SCRIPTS)}")
     person = person or random_person(rng)
@@ -297,6 +298,24 @@ def _clap(person: Person, rng: np.random.Generator, amp: float, w: _World) -> _S
     return _Script(keyframes=keys, action_s=None)
 
 
+def _circle(person: Person, rng: np.random.Generator, amp: float, w: _World) -> _Script:
+    """The right hand draws a circle in front of the chest, in the body's frontal plane."""
+    h = person.height_m
+    radius = rng.uniform(0.09, 0.12) * h * amp
+    centre = np.array([0.25 * h, -0.08 * h, 0.7 * h])
+    pole = _pole("right", -0.3, 1.0, -0.5)
+    rest = _both_rest(person)
+    keys: list[tuple[float, Goals]] = [(0.0, rest)]
+    t = 0.5
+    for k in range(9):  # from the bottom, once round
+        a = -math.pi / 2 + 2 * math.pi * k / 8
+        goal = centre + radius * np.array([0.0, math.cos(a), math.sin(a)])
+        keys.append((t, _with(person, right=(goal, pole))))
+        t += 0.15
+    keys.append((t + 0.5, rest))
+    return _Script(keyframes=keys, action_s=keys[-2][0])
+
+
 _SCRIPTS: dict[str, Callable[[Person, np.random.Generator, float, _World], _Script]] = {
     "start": _start,
     "stop": _stop,
@@ -308,4 +327,5 @@ _SCRIPTS: dict[str, Callable[[Person, np.random.Generator, float, _World], _Scri
     "scratch_head": _scratch_head,
     "reach_up": _reach_up,
     "clap": _clap,
+    "circle": _circle,
 }
