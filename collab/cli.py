@@ -14,7 +14,7 @@ from perception.errors import CollabError
 
 #: Further top-level commands: modules with `register(subparsers)`, which adds the command's
 #: parser and sets `handler` (a function of the parsed arguments returning the exit code).
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("collab.gesture_commands",)
 
 #: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
 #: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.

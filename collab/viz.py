@@ -22,7 +22,9 @@ import rerun.blueprint as rrb
 
 from collab.config import VizConfig
 from collab.modes import Mode, ModeChange
+from perception.gestures import GestureEvent
 from perception.robot import RobotModel
+from perception.skeleton import BONES, JOINT_NAMES, Skeleton
 
 if TYPE_CHECKING:
     from collab.session import Session, TickRecord
@@ -235,3 +237,71 @@ class RerunLogger:
             ),
             collapse_panels=True,
         )
+
+
+# --- gestures ---------------------------------------------------------------------------------
+# Skeleton, gesture events and the pointing ray/target, each logged to a given RecordingStream
+# at whatever time the caller has set (the session wires them in).
+
+_SKELETON_COLOR = (60, 200, 120)
+_UNSEEN_COLOR = (150, 150, 150)
+_POINT_COLOR = (255, 220, 0)
+
+
+def log_skeleton(
+    rec: rr.RecordingStream,
+    skeleton: Skeleton,
+    *,
+    entity: str = "world/human",
+    min_confidence: float = 0.5,  # [-] joints below this are drawn grey, bones to them not at all
+) -> None:
+    """Joints as points (`<entity>/joints`) and bones as line strips (`<entity>/bones`).
+
+    An untracked skeleton clears both, so the viewer does not show a stale body.
+    """
+    if not skeleton.tracked:
+        rec.log(entity, rr.Clear(recursive=True))
+        return
+    seen = skeleton.confidence >= min_confidence
+    colors = np.where(seen[:, None], _SKELETON_COLOR, _UNSEEN_COLOR).astype(np.uint8)
+    rec.log(
+        f"{entity}/joints",
+        rr.Points3D(skeleton.positions, radii=0.03, colors=colors, labels=list(JOINT_NAMES)),
+    )
+    bones = [skeleton.positions[[a, b]] for a, b in BONES if seen[a] and seen[b]]
+    rec.log(f"{entity}/bones", rr.LineStrips3D(bones, radii=0.012, colors=_SKELETON_COLOR))
+
+
+def log_gesture_event(
+    rec: rr.RecordingStream, event: GestureEvent, *, entity: str = "events"
+) -> None:
+    """The event as a line of the text log; a `point` also logs its ray and target."""
+    text = f"gesture {event.gesture} at {event.t:.2f} s (confidence {event.confidence:.2f})"
+    if "target_m" in event.params:
+        x, y, z = event.params["target_m"]
+        text += f": target ({x:.2f}, {y:.2f}, {z:.2f}) m +- {event.params['sigma_m']:.2f} m"
+    rec.log(entity, rr.TextLog(text, level="INFO"))
+    if event.gesture == "point":
+        log_pointing(rec, event)
+
+
+def log_pointing(
+    rec: rr.RecordingStream, event: GestureEvent, *, entity: str = "world/targets/point"
+) -> None:
+    """The eye-hand ray as an arrow to the target (`<entity>/ray`) and the target as a point
+    whose radius is its 1-sigma uncertainty (`<entity>/target`)."""
+    origin = np.asarray(event.params["ray_origin_m"], dtype=float)
+    target = np.asarray(event.params["target_m"], dtype=float)
+    rec.log(
+        f"{entity}/ray",
+        rr.Arrows3D(origins=[origin], vectors=[target - origin], colors=_POINT_COLOR, radii=0.01),
+    )
+    rec.log(
+        f"{entity}/target",
+        rr.Points3D(
+            [target],
+            radii=float(event.params["sigma_m"]),
+            colors=_POINT_COLOR,
+            labels=[f"{event.gesture} {event.confidence:.2f}"],
+        ),
+    )

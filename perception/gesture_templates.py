@@ -118,9 +118,21 @@ def enrol(
     floor: float = 0.1,  # [-] the threshold is at least this
 ) -> GestureTemplate:
     """A template from three or more example tracks (z-up), one gesture instance each."""
-    if len(tracks) < 3:
-        raise ValueError(f"enrolling {name!r} needs at least 3 examples, got {len(tracks)}")
-    examples = tuple(example_from_track(track, rate_hz=rate_hz) for track in tracks)
+    examples = [example_from_track(track, rate_hz=rate_hz) for track in tracks]
+    return template_from_examples(name, examples, rate_hz=rate_hz, margin=margin, floor=floor)
+
+
+def template_from_examples(
+    name: str,
+    examples: Sequence[FloatArray],
+    *,
+    rate_hz: float = 30.0,  # [Hz]
+    margin: float = 1.5,  # [-]
+    floor: float = 0.1,  # [-]
+) -> GestureTemplate:
+    """A template from three or more examples (from `example_from_track`)."""
+    if len(examples) < 3:
+        raise ValueError(f"enrolling {name!r} needs at least 3 examples, got {len(examples)}")
     nearest = []
     for i, a in enumerate(examples):
         distances = [
@@ -130,7 +142,9 @@ def enrol(
         ]
         nearest.append(min(distances))
     threshold = max(margin * max(nearest), floor)
-    return GestureTemplate(name=name, examples=examples, threshold=threshold, rate_hz=rate_hz)
+    return GestureTemplate(
+        name=name, examples=tuple(examples), threshold=threshold, rate_hz=rate_hz
+    )
 
 
 # --- the file -------------------------------------------------------------------------------------

@@ -16,6 +16,7 @@ from perception.skeleton import (
     Joint,
     SkeletonTrack,
     T_camera_kinect,
+    T_zup_kinect,
     format_skeleton_rows,
     read_skeleton_csv,
     read_tagstream,
@@ -87,6 +88,14 @@ def test_the_kinect_frame_maps_to_the_optical_frame() -> None:
     up_in_kinect = np.array([0.0, 1.0, 0.0, 1.0])
     np.testing.assert_allclose(T_camera_kinect @ up_in_kinect, [0.0, -1.0, 0.0, 1.0])  # y down
     assert np.linalg.det(T_camera_kinect[:3, :3]) == pytest.approx(1.0)
+
+
+def test_the_kinect_frame_maps_to_a_z_up_frame() -> None:
+    """Kinect up (y) becomes z, away from the sensor (z) becomes x: a proper rotation."""
+    np.testing.assert_allclose(T_zup_kinect @ [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0])
+    np.testing.assert_allclose(T_zup_kinect @ [0.0, 0.0, 2.0, 1.0], [2.0, 0.0, 0.0, 1.0])
+    assert np.linalg.det(T_zup_kinect[:3, :3]) == pytest.approx(1.0)
+    assert not T_zup_kinect.flags.writeable
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,136 @@
+"""Custom gestures: enrolment from three generated examples, the template file, the DTW kernel."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from collab.sim.gesture_generator import CUSTOM, DISTRACTORS, GESTURES, generate
+from perception.errors import CollabError
+from perception.gesture_dtw import dtw_distance, dtw_step, dtw_step_reference, start_column
+from perception.gesture_templates import (
+    TEMPLATE_FEATURES,
+    GestureTemplate,
+    enrol,
+    read_templates,
+    write_templates,
+)
+from perception.gestures import GestureRecognizer
+
+
+@pytest.fixture(scope="module")
+def circle() -> GestureTemplate:
+    rng = np.random.default_rng(11)
+    examples = [generate("circle", rng=rng, speed=rng.uniform(0.8, 1.2)).track for _ in range(3)]
+    return enrol("circle", examples)
+
+
+def fired(kind: str, seed: int, template: GestureTemplate) -> list[str]:
+    rng = np.random.default_rng(seed)
+    sequence = generate(
+        kind, rng=rng, speed=rng.uniform(0.8, 1.25), amplitude=rng.uniform(0.85, 1.15)
+    )
+    recognizer = GestureRecognizer(templates=[template])
+    track = sequence.track
+    return [e.gesture for i in range(len(track)) for e in recognizer.update(track[i])]
+
+
+def test_the_custom_gesture_is_not_a_built_in() -> None:
+    assert set(CUSTOM).isdisjoint(GESTURES)
+
+
+@pytest.mark.parametrize("seed", range(100, 106))
+def test_a_gesture_enrolled_from_three_examples_is_recognised(
+    circle: GestureTemplate, seed: int
+) -> None:
+    assert fired("circle", seed, circle) == ["circle"]
+
+
+@pytest.mark.parametrize("kind", GESTURES + DISTRACTORS)
+def test_the_enrolled_gesture_does_not_fire_on_other_motions(
+    circle: GestureTemplate, kind: str
+) -> None:
+    assert "circle" not in fired(kind, 200, circle)
+
+
+def test_enrolment_needs_three_examples() -> None:
+    track = generate("circle", rng=np.random.default_rng(0)).track
+    with pytest.raises(ValueError, match="at least 3 examples"):
+        enrol("circle", [track, track])
+
+
+def test_a_template_named_like_a_built_in_is_refused(circle: GestureTemplate) -> None:
+    clash = GestureTemplate(name="stop", examples=circle.examples, threshold=circle.threshold)
+    with pytest.raises(ValueError, match="'stop' is already defined"):
+        GestureRecognizer(templates=[clash])
+
+
+def test_the_template_file_round_trips(tmp_path: Path, circle: GestureTemplate) -> None:
+    path = tmp_path / "gestures.json"
+    write_templates(path, [circle])
+    (back,) = read_templates(path)
+    assert back.name == "circle" and back.threshold == pytest.approx(circle.threshold)
+    for a, b in zip(back.examples, circle.examples, strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-5)
+    data = json.loads(path.read_text())
+    assert data["format"] == "collab-gesture-templates" and data["version"] == 1
+    assert data["features"] == list(TEMPLATE_FEATURES)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("not json", "not a JSON gesture template file"),
+        ('{"format": "other"}', "not a gesture template file"),
+        ('{"format": "collab-gesture-templates", "version": 9}', "version 9"),
+        (
+            '{"format": "collab-gesture-templates", "version": 1, "features": ["x"]}',
+            '"features" must be',
+        ),
+    ],
+)
+def test_bad_template_files_say_what_is_wrong(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    with pytest.raises(CollabError, match=message) as info:
+        read_templates(path)
+    assert "bad.json" in str(info.value)
+
+
+def test_a_template_missing_a_key_is_named(tmp_path: Path, circle: GestureTemplate) -> None:
+    path = tmp_path / "t.json"
+    write_templates(path, [circle])
+    data = json.loads(path.read_text())
+    del data["gestures"][0]["threshold"]
+    path.write_text(json.dumps(data))
+    with pytest.raises(CollabError, match="gesture 1: missing key 'threshold'"):
+        read_templates(path)
+
+
+def test_the_dtw_kernel_equals_the_reference() -> None:
+    rng = np.random.default_rng(0)
+    template = rng.normal(size=(25, 8))
+    fast, plain = start_column(25), start_column(25)
+    out = np.empty(26)
+    for x in rng.normal(size=(60, 8)):
+        dtw_step(fast, x, template, out)
+        fast, out = out, fast
+        plain = dtw_step_reference(plain, x, template)
+        np.testing.assert_allclose(fast, plain)
+
+
+def test_the_streaming_cost_finds_the_template_inside_a_stream() -> None:
+    """A copy of the template inside noise ends with a near-zero cost at its last frame."""
+    rng = np.random.default_rng(1)
+    template = np.cumsum(rng.normal(size=(20, 8)), axis=0)
+    stream = np.concatenate([rng.normal(size=(15, 8)) * 5, template, rng.normal(size=(10, 8)) * 5])
+    column = start_column(20)
+    costs = []
+    for x in stream:
+        column = dtw_step_reference(column, x, template)
+        costs.append(column[-1] / 20)
+    assert int(np.argmin(costs)) == 15 + 20 - 1 and min(costs) == pytest.approx(0.0)
+    assert dtw_distance(template, template) == 0.0
