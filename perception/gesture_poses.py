@@ -19,7 +19,7 @@ def _start_hold() -> HoldConfig:
 
 
 def _stop_hold() -> HoldConfig:
-    return HoldConfig(min_hold_s=0.7, settle_s=0.1, max_hold_s=1.2)
+    return HoldConfig(min_hold_s=0.6, settle_s=0.1, max_hold_s=1.2)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -31,7 +31,7 @@ class StartConfig:
     hysteresis: float = 0.1  # [-] body sizes (extension: arm lengths)
     apex_rise_1_s: float = -0.5  # [1/s] body sizes per second: the hands have stopped rising
     lifted_within_s: float = 1.0  # [s] both hands were below the shoulders this recently
-    lift_extension: float = 0.7  # [-] mean extension of both arms from the shoulders up
+    lift_extension: float = 0.6  # [-] mean extension of both arms from the shoulders up
     hold: HoldConfig = field(default_factory=_start_hold)
 
 
@@ -66,8 +66,9 @@ class _Lift:
         self.extension_sum = 0.0  # [-] over the frames since both hands were low
         self.frames = 0
 
-    def update(self, t: float, left: ArmFeatures, right: ArmFeatures) -> float:
-        """The time since both hands were last below the shoulders [s]."""
+    def update(self, t: float, left: ArmFeatures, right: ArmFeatures, top: float) -> float:
+        """The time since both hands were last below the shoulders [s]; `top` is the height
+        above the head [body sizes] where the lift ends and the pose begins."""
         low = False
         for i, arm in enumerate((left, right)):
             if arm.above_shoulder <= 0.0:
@@ -75,14 +76,14 @@ class _Lift:
                 low = True
         if low:
             self.extension_sum, self.frames = 0.0, 0
-        else:
+        elif min(left.up, right.up) < top:
             self.extension_sum += min(left.extension, right.extension)
             self.frames += 1
         return t - min(self.low_t)
 
     @property
     def mean_extension(self) -> float:
-        """The mean extension of the less straight arm since the hands left the shoulders."""
+        """The mean extension of the less straight arm from the shoulders up to the pose."""
         return self.extension_sum / self.frames if self.frames else 1.0
 
 
@@ -114,7 +115,7 @@ class StartDetector:
         up = min(left.up, right.up) - (cfg.hands_above_head - slack)
         straight = min(left.extension, right.extension) - (cfg.min_extension - slack)
         lifted = (
-            self.lift.update(body.t, left, right) <= cfg.lifted_within_s
+            self.lift.update(body.t, left, right, cfg.hands_above_head) <= cfg.lifted_within_s
             and self.lift.mean_extension >= cfg.lift_extension
         )
         in_pose = up >= 0.0 and straight >= 0.0 and (lifted or self.hold.in_pose)
@@ -149,7 +150,7 @@ class StopDetector:
         near = (cfg.max_hand_to_head + slack) - max(left.to_head, right.to_head)
         up = min(left.up, right.up) - (cfg.hands_above_head - slack)
         elbows = min(left.elbow_up, right.elbow_up) - (cfg.elbows_above_shoulders - slack)
-        lifted = self.lift.update(body.t, left, right) <= cfg.lifted_within_s
+        lifted = self.lift.update(body.t, left, right, cfg.hands_above_head) <= cfg.lifted_within_s
         in_pose = near >= 0.0 and up >= 0.0 and elbows >= 0.0 and (lifted or self.hold.in_pose)
         if not self.hold.update(body.t, in_pose, _settled(left, right, cfg.settle_speed_1_s)):
             return None
