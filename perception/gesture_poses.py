@@ -29,6 +29,7 @@ class StartConfig:
     hands_above_head: float = 0.1  # [-] body sizes, both hands
     min_extension: float = 0.9  # [-] shoulder-wrist / arm length, both arms
     hysteresis: float = 0.1  # [-] body sizes (extension: arm lengths)
+    max_top_speed_1_s: float = 3.0  # [1/s] hands still faster after min_hold: a swing, not a lift
     apex_rise_1_s: float = -0.5  # [1/s] body sizes per second: the hands have stopped rising
     lifted_within_s: float = 1.0  # [s] both hands were below the shoulders this recently
     lift_extension: float = 0.6  # [-] mean extension of both arms from the shoulders up
@@ -118,7 +119,13 @@ class StartDetector:
             self.lift.update(body.t, left, right, cfg.hands_above_head) <= cfg.lifted_within_s
             and self.lift.mean_extension >= cfg.lift_extension
         )
-        in_pose = up >= 0.0 and straight >= 0.0 and (lifted or self.hold.in_pose)
+        # Arms lifted into the pose stop at the top; arms swinging through it (windmills, beats)
+        # are still fast once it has been held min_hold_s, and that ends the pose.
+        swinging = (
+            self.hold.held_s(body.t) >= cfg.hold.min_hold_s
+            and max(left.speed, right.speed) > cfg.max_top_speed_1_s
+        )
+        in_pose = up >= 0.0 and straight >= 0.0 and (lifted or self.hold.in_pose) and not swinging
         rising = max(left.rise, right.rise)
         at_apex = not math.isnan(rising) and rising <= cfg.apex_rise_1_s
         if not self.hold.update(body.t, in_pose, at_apex):
