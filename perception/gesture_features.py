@@ -62,6 +62,7 @@ class ArmFeatures(NamedTuple):
     up: float  # [-] hand height above the head
     above_shoulder: float  # [-] hand height above the shoulder
     to_head: float  # [-] hand-head distance
+    ahead_of_head: float  # [-] hand ahead of the head, along the body's forward direction
     forward: float  # [-] hand ahead of the shoulder, along the body's forward direction
     outward: float  # [-] hand out from the shoulder, away from the body's midline
     extension: float  # [-] shoulder-wrist distance / (upper arm + forearm): 1 = straight arm
@@ -84,7 +85,7 @@ class BodyFeatures(NamedTuple):
 
 _NAN3 = np.full(3, np.nan)
 _NAN3.setflags(write=False)
-_NO_ARM = ArmFeatures(False, _NAN3, _NAN3, *(math.nan,) * 9)
+_NO_ARM = ArmFeatures(False, _NAN3, _NAN3, *(math.nan,) * 10)
 
 
 class BodyTracker:
@@ -176,6 +177,7 @@ class BodyTracker:
             (hand[2] - head[2]) / size,
             dz / size,
             _distance(hand, head) / size,
+            ((hand[0] - head[0]) * forward[0] + (hand[1] - head[1]) * forward[1]) / size,
             (dx * forward[0] + dy * forward[1]) / size,
             (dx * outward[0] + dy * outward[1]) / size,
             _distance(wrist, shoulder) / self._reach[side],

@@ -35,18 +35,34 @@ class StartConfig:
     lift_extension: float = 0.6  # [-] mean extension of both arms from the shoulders up
     hold: HoldConfig = field(default_factory=_start_hold)
 
+    def __post_init__(self) -> None:
+        _check_positive(self.hysteresis, self.max_top_speed_1_s, self.lifted_within_s)
+
 
 @dataclass(frozen=True, kw_only=True)
 class StopConfig:
-    """`stop`: both hands on the head, elbows raised to the side (not in front of the face)."""
+    """`stop`: both hands on the head, elbows raised (not held in front of the face)."""
 
-    max_hand_to_head: float = 0.7  # [-] body sizes, both hands
+    max_hand_to_head: float = 0.8  # [-] body sizes, both hands
     hands_above_head: float = -0.3  # [-] body sizes, both hands
-    elbows_above_shoulders: float = 0.1  # [-] body sizes, both elbows
+    elbows_above_shoulders: float = 0.0  # [-] body sizes, both elbows
+    max_ahead_of_head: float = 0.25  # [-] body sizes, both hands: further ahead cover the eyes
     hysteresis: float = 0.1  # [-] body sizes
     settle_speed_1_s: float = 1.5  # [1/s] body sizes per second, both hands
     lifted_within_s: float = 1.0  # [s] both hands were below the shoulders this recently
     hold: HoldConfig = field(default_factory=_stop_hold)
+
+    def __post_init__(self) -> None:
+        _check_positive(
+            self.hysteresis, self.max_hand_to_head, self.settle_speed_1_s, self.lifted_within_s
+        )
+
+
+def _check_positive(*values: float) -> None:
+    if not all(v > 0 for v in values):
+        raise ValueError(
+            "hysteresis, distances, speeds [1/s] and times [s] of a gesture must be > 0"
+        )
 
 
 def _both(body: BodyFeatures) -> tuple[ArmFeatures, ArmFeatures] | None:
@@ -158,8 +174,16 @@ class StopDetector:
         up = min(left.up, right.up) - (cfg.hands_above_head - slack)
         elbows = min(left.elbow_up, right.elbow_up) - (cfg.elbows_above_shoulders - slack)
         lifted = self.lift.update(body.t, left, right, cfg.hands_above_head) <= cfg.lifted_within_s
-        in_pose = near >= 0.0 and up >= 0.0 and elbows >= 0.0 and (lifted or self.hold.in_pose)
+        behind = (cfg.max_ahead_of_head + slack) - max(left.ahead_of_head, right.ahead_of_head)
+        in_pose = (
+            near >= 0.0
+            and up >= 0.0
+            and elbows >= 0.0
+            and behind >= 0.0
+            and (lifted or self.hold.in_pose)
+        )
         if not self.hold.update(body.t, in_pose, _settled(left, right, cfg.settle_speed_1_s)):
             return None
         h = cfg.hysteresis
-        return Detection(body.t, margin_confidence(near / h, up / h, elbows / h), {})
+        confidence = margin_confidence(near / h, up / h, elbows / h, behind / h)
+        return Detection(body.t, confidence, {})

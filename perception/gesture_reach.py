@@ -51,6 +51,12 @@ class PointConfig:
     hysteresis: float = 0.05  # [-] extension
     hold: HoldConfig = field(default_factory=_still_hold)
 
+    def __post_init__(self) -> None:
+        if not 0 <= self.min_depression_deg < self.max_depression_deg <= 90:
+            raise ValueError("point needs 0 <= min_depression_deg < max_depression_deg <= 90")
+        if not (self.hysteresis > 0 and self.settle_speed_1_s > 0 and self.max_range_m > 0):
+            raise ValueError("point's hysteresis, settle_speed_1_s and max_range_m must be > 0")
+
 
 @dataclass(frozen=True, kw_only=True)
 class HandoverConfig:
@@ -66,6 +72,14 @@ class HandoverConfig:
     settle_speed_1_s: float = 0.8  # [1/s] body sizes per second
     hysteresis: float = 0.1  # [-] body sizes
     hold: HoldConfig = field(default_factory=_still_hold)
+
+    def __post_init__(self) -> None:
+        if len(self.robot_position_m) != 3:
+            raise ValueError("handover's robot_position_m needs 3 numbers [m]")
+        if not (self.hysteresis > 0 and self.settle_speed_1_s > 0 and self.lowest < self.highest):
+            raise ValueError(
+                "handover needs hysteresis > 0, settle_speed_1_s > 0, lowest < highest"
+            )
 
 
 def _depression_deg(arm: ArmFeatures) -> float:

@@ -78,7 +78,7 @@ class GestureRecognizer:
             if template.name in available or template.name in self.detectors:
                 raise ValueError(f"gesture {template.name!r} is already defined")
             self.detectors[template.name] = TemplateDetector(template)
-        self.last_body: BodyFeatures | None = None
+        self.last_body: BodyFeatures | None = None  # the latest frame's features, for logging
 
     @property
     def gestures(self) -> tuple[str, ...]:
