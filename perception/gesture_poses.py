@@ -30,7 +30,7 @@ class StartConfig:
     min_extension: float = 0.9  # [-] shoulder-wrist / arm length, both arms
     hysteresis: float = 0.1  # [-] body sizes (extension: arm lengths)
     max_top_speed_1_s: float = 3.0  # [1/s] hands still faster after min_hold: a swing, not a lift
-    apex_rise_1_s: float = -0.5  # [1/s] body sizes per second: the hands have stopped rising
+    apex_rise_1_s: float = -0.5  # [1/s] body sizes per second: the hands fall, past the top
     lifted_within_s: float = 1.0  # [s] both hands were below the shoulders this recently
     lift_extension: float = 0.6  # [-] mean extension of both arms from the shoulders up
     hold: HoldConfig = field(default_factory=_start_hold)

@@ -24,7 +24,7 @@ FloatArray = np.ndarray
 Goals = dict[str, tuple[FloatArray, FloatArray]]  # side -> (wrist goal, elbow pole), body frame
 
 GESTURES = ("start", "stop", "point", "handover", "wave")
-DISTRACTORS = ("idle", "walk", "scratch_head", "reach_up", "clap")
+DISTRACTORS = ("idle", "walk", "scratch_head", "goggles", "reach_up", "clap")
 CUSTOM = ("circle",)  # not built in: for enrolment
 RATE_HZ = 30.0  # [Hz] the Kinect's frame rate
 _SIGN = {"left": 1.0, "right": -1.0}
@@ -276,6 +276,18 @@ def _scratch_head(person: Person, rng: np.random.Generator, amp: float, w: _Worl
     return _Script(keyframes=[(0.0, rest), (0.7, up), (2.0, up), (2.7, rest)], action_s=None)
 
 
+def _goggles(person: Person, rng: np.random.Generator, amp: float, w: _World) -> _Script:
+    """Both hands held round the eyes, like goggles: close to the head but in front of it."""
+    head = person.rest_pose()[Joint.HEAD]
+    h = person.height_m
+    eyes = {}
+    for side in ("left", "right"):
+        goal = head + np.array([rng.uniform(0.06, 0.09), _SIGN[side] * 0.035, -0.03]) * h
+        eyes[side] = (goal, _pole(side, 0.2, 0.6, -1.0))
+    rest = _both_rest(person)
+    return _Script(keyframes=[(0.0, rest), (0.7, eyes), (2.0, eyes), (2.7, rest)], action_s=None)
+
+
 def _reach_up(person: Person, rng: np.random.Generator, amp: float, w: _World) -> _Script:
     side = str(rng.choice(["left", "right"]))
     top = _with(person, **{side: (_aim(person, side, (0.2, 0.3, 1.0), 1.0), _pole(side, 0, 0, -1))})
@@ -325,6 +337,7 @@ _SCRIPTS: dict[str, Callable[[Person, np.random.Generator, float, _World], _Scri
     "idle": _idle,
     "walk": _idle,
     "scratch_head": _scratch_head,
+    "goggles": _goggles,
     "reach_up": _reach_up,
     "clap": _clap,
     "circle": _circle,

@@ -183,3 +183,30 @@ def test_the_recognizer_can_run_a_subset_and_refuses_unknown_names() -> None:
     with pytest.raises(ValueError, match="unknown gestures \\['jump'\\]"):
         RecognizerConfig(gestures=("stop", "jump"))
     assert set(BUILT_IN) == set(GESTURES)
+
+
+def test_goggles_are_not_a_stop_because_the_hands_are_ahead_of_the_head() -> None:
+    """Without the ahead-of-head and elbow rules, hands round the eyes would be a stop."""
+    loose = dataclasses.replace(
+        RecognizerConfig().stop, max_ahead_of_head=math.inf, elbows_above_shoulders=-1.0
+    )
+    track = varied("goggles", 0).track
+    assert events_of(track) == []
+    assert [
+        e.gesture for e in events_of(track, GestureRecognizer(RecognizerConfig(stop=loose)))
+    ] == ["stop"]
+
+
+@pytest.mark.parametrize(
+    ("section", "change", "message"),
+    [
+        ("start", {"hysteresis": 0.0}, "must be > 0"),
+        ("stop", {"settle_speed_1_s": -1.0}, "must be > 0"),
+        ("point", {"min_depression_deg": 80.0}, "min_depression_deg < max_depression_deg"),
+        ("handover", {"robot_position_m": (0.0, 0.0)}, "needs 3 numbers"),
+        ("wave", {"reversals": 0}, "reversals >= 1"),
+    ],
+)
+def test_bad_thresholds_are_refused(section: str, change: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        dataclasses.replace(getattr(RecognizerConfig(), section), **change)
