@@ -88,12 +88,12 @@ def _depression_deg(arm: ArmFeatures) -> float:
 
 
 def table_target(eye: FloatArray, hand: FloatArray, table_height_m: float) -> FloatArray | None:
-    """Where the eye-hand ray meets the plane z = table_height_m, or None if it does not."""
+    """Where the eye-hand ray meets the plane z = table_height_m beyond the hand, or None."""
     dz = hand[2] - eye[2]
     if dz >= -1e-6:
         return None
-    along = (table_height_m - eye[2]) / dz
-    if along <= 0:
+    along = (table_height_m - eye[2]) / dz  # 1 at the hand
+    if along <= 1.0:
         return None
     return np.asarray(eye + along * (hand - eye))
 
@@ -118,7 +118,7 @@ class _Jitter:
 
 
 class PointDetector:
-    """Fires `point` with the target on the table; either arm, the straighter one first."""
+    """Fires `point` with the target on the table; either arm (the left if both at once)."""
 
     def __init__(self, config: PointConfig | None = None) -> None:
         self.config = config or PointConfig()
@@ -209,7 +209,7 @@ class PointDetector:
 
 
 class HandoverDetector:
-    """Fires `handover` with the hand's position; either arm."""
+    """Fires `handover` with the hand's position; either arm (the left if both at once)."""
 
     def __init__(self, config: HandoverConfig | None = None) -> None:
         self.config = config or HandoverConfig()
