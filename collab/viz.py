@@ -22,12 +22,12 @@ import rerun.blueprint as rrb
 
 from collab.config import VizConfig
 from collab.modes import Mode, ModeChange
-from perception.gestures import GestureEvent
 from perception.robot import RobotModel
 from perception.skeleton import BONES, JOINT_NAMES, Skeleton
 
 if TYPE_CHECKING:
     from collab.session import Session, TickRecord
+    from perception.gestures import GestureEvent
 
 FloatArray = np.ndarray
 
