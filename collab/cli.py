@@ -14,11 +14,19 @@ from perception.errors import CollabError
 
 #: Further top-level commands: modules with `register(subparsers)`, which adds the command's
 #: parser and sets `handler` (a function of the parsed arguments returning the exit code).
-COMMAND_MODULES: tuple[str, ...] = ("collab.snapshot", "collab.calibrate")
+COMMAND_MODULES: tuple[str, ...] = (
+    "collab.snapshot",
+    "collab.calibrate",
+    "collab.gesture_commands",
+)
 
 #: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
 #: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.
-EVAL_MODULES: tuple[str, ...] = ("collab.evals.contact", "collab.evals.depth")
+EVAL_MODULES: tuple[str, ...] = (
+    "collab.evals.contact",
+    "collab.evals.depth",
+    "collab.evals.gestures",
+)
 
 #: `collab bench NAME`: modules of the same shape as the eval suites.
 BENCH_MODULES: tuple[str, ...] = ("collab.benchmarks.depth",)

@@ -12,13 +12,13 @@ from collab.sim.body import body_capsules, estimate_height
 from collab.sim.motions import MotionTimeline, Pose
 from collab.sim.settings import HumanConfig
 from perception.errors import CollabError
-from perception.skeleton import Joint, SkeletonTrack, read_skeleton_csv
+from perception.skeleton import Joint, SkeletonTrack, T_zup_kinect, read_skeleton_csv
 
 FloatArray = np.ndarray
 
 #: Kinect skeleton space (x sensor's left, y up, z away from the sensor) -> a z-up frame with x
 #: pointing away from the sensor: a person facing the sensor faces -x.
-R_ZUP_KINECT = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+R_ZUP_KINECT = T_zup_kinect[:3, :3]
 
 
 class Motion(Protocol):
