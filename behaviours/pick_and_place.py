@@ -66,6 +66,11 @@ class PickAndPlace:
     def goal(self) -> Waypoint:
         return self.waypoints[self.index]
 
+    @property
+    def progress(self) -> float:
+        """Cycles done, counting the waypoints of the cycle under way as fractions of one."""
+        return self.cycles + self.index / len(self.waypoints)
+
     def error(self, tool_pose: FloatArray) -> FloatArray:
         """[m] from the tool to the current goal, in W."""
         error: FloatArray = np.asarray(self.goal.position_m) - tool_pose[:3, 3]

@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
 #: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
 #: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.
 EVAL_MODULES: tuple[str, ...] = (
+    "collab.evals.avoidance",
     "collab.evals.contact",
     "collab.evals.depth",
     "collab.evals.gestures",

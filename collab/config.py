@@ -17,6 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from behaviours.avoidance import AvoidanceConfig
 from collab.checks import require as _check
 from collab.sim.settings import (
     CameraConfig,
@@ -107,7 +108,7 @@ class PerceptionConfig:
 
     rho_m: float = 0.4  # [m] radius of the region of surveillance
     alpha: float = 6.0  # [-] steepness of the repulsive magnitude
-    v_max_m_s: float = 0.3  # [m/s] largest repulsive velocity
+    v_max_m_s: float = 0.5  # [m/s] largest repulsive velocity
     frustum: bool = False  # pixels as frusta (JINT 2015)
     margin_m: float = 0.04  # [m] robot self-filter growth
     margin_px: float = 2.0  # [px] robot self-filter growth
@@ -135,6 +136,46 @@ class PerceptionConfig:
         _check(
             self.margin_m >= 0 and self.margin_px >= 0 and self.min_blob_px >= 1,
             "perception margins >= 0",
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class CollaborationConfig:
+    """Who collaborates, and what contact is intentional (docs/modes.md)."""
+
+    hand: str = "right"  # the collaborating hand
+    # Contacts on these links by that hand are intentional: the wrist's too, since a push on the
+    # tool across joint 7's axis puts no torque on joint 7 and isolates to link 6.
+    tool_links: tuple[str, ...] = ("link_6", "link_7")
+    hand_radius_m: float = 0.2  # [m] the hand counts as at a contact within this
+    allowed_radius_m: float = 0.15  # [m] when contact is allowed, the hand's pixels within this
+    human_lost_s: float = 1.0  # [s] untracked this long in collaboration: human_lost
+    contact_calibration: str = ""  # thresholds file; "" the one shipped with the robot model
+
+    def __post_init__(self) -> None:
+        _check(self.hand in ("left", "right"), "collaboration hand must be 'left' or 'right'")
+        _check(
+            self.hand_radius_m > 0 and self.allowed_radius_m >= 0, "collaboration radii >= 0 [m]"
+        )
+        _check(self.human_lost_s > 0, "collaboration human_lost_s must be > 0 [s]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScriptedContactConfig:
+    """A force pushed on the robot at a point of a link (collab/sim/contacts.py)."""
+
+    link: str
+    point_link_m: tuple[float, ...]  # [m] in the link's frame
+    force_world_n: tuple[float, ...]  # [N] peak force on the robot, in W
+    onset_s: float  # [s]
+    rise_s: float = 0.005  # [s]
+    hold_s: float = 0.3  # [s]
+    fall_s: float = 0.02  # [s]
+
+    def __post_init__(self) -> None:
+        _check(
+            len(self.point_link_m) == 3 and len(self.force_world_n) == 3,
+            "contact point and force need 3 numbers",
         )
 
 
@@ -167,7 +208,10 @@ class SessionConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    avoidance: AvoidanceConfig = field(default_factory=AvoidanceConfig)
+    collaboration: CollaborationConfig = field(default_factory=CollaborationConfig)
     events: tuple[ScriptedEvent, ...] = ()
+    contacts: tuple[ScriptedContactConfig, ...] = ()
 
     def __post_init__(self) -> None:
         _check(

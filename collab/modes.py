@@ -150,7 +150,7 @@ class ModeMachine:
                 mode=Mode[transition.dest],
                 event=event.name,
                 source=event.source,
-                guard_read=self._guard_read,
+                guard_read={**event.data, **self._guard_read},
             )
         )
 

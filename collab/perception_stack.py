@@ -1,19 +1,30 @@
-"""The perception the session runs on each observation: depth space so far."""
+"""The perception the session runs on each observation: depth space, skeleton, contact.
+
+Per tick: the contact estimator on the joint state (every tick: it is a 1 kHz observer); on
+depth frames the depth-space pipeline; on skeletons the person in the world frame. While contact
+with the collaborating hand is allowed (the session says when), that hand's pixels are not
+obstacles, and a detected contact is located on its link from the depth image where it can be.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from collab.config import PerceptionConfig
+from collab.config import CollaborationConfig, PerceptionConfig
 from collab.sources import Observation
 from perception.background import BackgroundModel
 from perception.camera import Camera, DepthFrame
+from perception.contact import ContactEstimator, ContactLocation, ContactPercept
+from perception.contact_from_depth import DepthContactLocator
 from perception.depth_perception import DepthPercept, DepthPerception, DepthPerceptionConfig
 from perception.depth_space import DepthSpaceParams
 from perception.robot import RobotModel
 from perception.selffilter import RobotSelfFilter
+from perception.skeleton import Joint, Skeleton
 
 FloatArray = np.ndarray
+
+LOCATE_EVERY_FRAMES = 1  # a detected contact is located again on every depth frame
 
 
 def depth_perception_config(config: PerceptionConfig) -> DepthPerceptionConfig:
@@ -45,25 +56,82 @@ class PerceptionStack:
         *,
         robot: RobotModel,
         config: PerceptionConfig,
+        collaboration: CollaborationConfig | None = None,
         background: BackgroundModel | None = None,
+        contact: ContactEstimator | None = None,
     ) -> None:
         self.robot = robot
         self.config = config
+        self.collaboration = collaboration or CollaborationConfig()
         self.background = background
         self.depth_perception: DepthPerception | None = None
         self.depth: DepthPercept | None = None
+        self.skeleton: Skeleton | None = None  # the latest tracked skeleton, in W
+        self.skeleton_t: float | None = None  # [s] when a skeleton was last tracked
+        self.estimator = contact
+        self.contact: ContactPercept | None = None
+        self._locator: DepthContactLocator | None = None
+        self._location: ContactLocation | None = None
+        self._frame: DepthFrame | None = None
         self._learning: list[tuple[FloatArray, FloatArray]] = []
         self._learn_start: float | None = None
         self._learning_filter: RobotSelfFilter | None = None
 
-    def update(self, observation: Observation) -> None:
+    def hand(self) -> FloatArray | None:
+        """[m] the collaborating hand's position in W, from the latest tracked skeleton."""
+        if self.skeleton is None:
+            return None
+        joint = Joint.HAND_RIGHT if self.collaboration.hand == "right" else Joint.HAND_LEFT
+        return np.asarray(self.skeleton.positions[joint])
+
+    def forearm(self) -> FloatArray | None:
+        """[m] (5, 3) points along the collaborating hand and forearm, hand to elbow, in W."""
+        if self.skeleton is None:
+            return None
+        right = self.collaboration.hand == "right"
+        hand = self.skeleton.positions[Joint.HAND_RIGHT if right else Joint.HAND_LEFT]
+        elbow = self.skeleton.positions[Joint.ELBOW_RIGHT if right else Joint.ELBOW_LEFT]
+        return np.asarray([hand + f * (elbow - hand) for f in np.linspace(0.0, 1.0, 5)])
+
+    def update(self, observation: Observation, *, allow_hand: bool = False) -> None:
+        if observation.skeleton is not None:
+            self._skeleton(observation.skeleton, observation.depth)
+        if self.estimator is not None:
+            self.contact = self.estimator.update(observation.joints, self._location)
+            if not self.contact.detected:
+                self._location = None
         frame = observation.depth
         if frame is None:
             return
+        self._frame = frame
         if self.depth_perception is None and not self._start(frame, observation.joints.q):
             return
         assert self.depth_perception is not None
-        self.depth = self.depth_perception.update(frame, observation.joints.q)
+        arm = self.forearm()
+        allowed = (
+            (arm, self.collaboration.allowed_radius_m) if allow_hand and arm is not None else None
+        )
+        self.depth = self.depth_perception.update(frame, observation.joints.q, allowed=allowed)
+        if (
+            self.contact is not None
+            and self.contact.detected
+            and self.contact.link
+            and self._locator is not None
+        ):
+            self._location = self._locator.locate(frame, observation.joints.q, self.contact.link)
+
+    def _skeleton(self, skeleton: Skeleton, frame: DepthFrame | None) -> None:
+        if not skeleton.tracked:
+            return
+        camera = (
+            frame.camera if frame is not None else (self._frame.camera if self._frame else None)
+        )
+        if skeleton.frame == "camera":
+            if camera is None:
+                return
+            skeleton = skeleton.transformed(camera.T_world_camera, "world")
+        self.skeleton = skeleton
+        self.skeleton_t = skeleton.t
 
     def _start(self, frame: DepthFrame, q: FloatArray) -> bool:
         if self.background is None:
@@ -71,6 +139,9 @@ class PerceptionStack:
             if self.background is None:
                 return False
         self.depth_perception = self._pipeline(frame.camera, self.background)
+        self._locator = DepthContactLocator(
+            robot=self.robot, background=self.background, camera_frame=frame
+        )
         return True
 
     def _pipeline(self, camera: Camera, background: BackgroundModel) -> DepthPerception:

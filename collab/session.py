@@ -19,15 +19,21 @@ from behaviours.behaviour import Behaviour, Hold
 from behaviours.coexistence import Coexistence
 from behaviours.command import JointReference, TaskCommand
 from behaviours.percepts import Percepts
+from behaviours.physical import HandGuiding
 from behaviours.pick_and_place import PickAndPlace, Waypoint
+from behaviours.reflex import Reflex
 from collab.config import SessionConfig
+from collab.contact_calibration import default_calibration_path, load_contact_calibration
+from collab.decisions import COLLABORATING, Decisions
 from collab.modes import Event, Mode, ModeChange, ModeMachine
 from collab.perception_stack import PerceptionStack
 from collab.sim.cell import SimulatedCell, build_cell
+from collab.sim.contacts import ScriptedContact, ScriptedContacts
 from collab.sim.scene import static_scene
 from collab.sim.truth import GroundTruth
 from collab.sources import Observation, Sink, Source
 from perception.background import BackgroundModel
+from perception.contact import ContactEstimator
 from perception.depth_perception import DepthPercept
 from perception.errors import CollabError
 from perception.models import MODELS_DIR
@@ -93,6 +99,7 @@ class Summary:
     ticks: int
     modes: list[dict[str, Any]] = field(default_factory=list)
     task_cycles: int = 0
+    task_progress: float = 0.0  # cycles, counting the waypoints of the cycle under way
     max_tracking_error_rad: float = 0.0
     jerk_limiter_failures: int = 0
     end_stop_hits: int = 0
@@ -124,6 +131,7 @@ class Session:
         logger: Logger,
         perception: PerceptionStack,
         cell: SimulatedCell | None = None,
+        scripted_contacts: ScriptedContacts | None = None,
     ) -> None:
         missing = [m.value for m in Mode if m not in behaviours]
         if missing:
@@ -139,6 +147,8 @@ class Session:
         self.perception = perception
         self.cell = cell
         self.machine = ModeMachine()
+        self.decisions = Decisions(collaboration=config.collaboration)
+        self.scripted_contacts = scripted_contacts
         self._pending_events = sorted(config.events, key=lambda e: e.t_s)
 
     def run(self, progress: ProgressCallback | None = None) -> Summary:
@@ -159,7 +169,8 @@ class Session:
                 t = tick * period
                 observation = self.source.read(tick, t)
                 previous_depth = self.perception.depth
-                self.perception.update(observation)
+                mode = self.machine.mode
+                self.perception.update(observation, allow_hand=mode in COLLABORATING)
                 reference = self.safety.reference
                 percepts = Percepts(
                     t=t,
@@ -167,11 +178,15 @@ class Session:
                     reference=reference,
                     tool_pose=self.robot.tool_pose(reference.q),
                     depth=self.perception.depth,
+                    contact=self.perception.contact,
                 )
                 if not initialised:
                     behaviour.initialise(percepts)
                     initialised = True
-                for event in self._due_events(t):
+                events = self._due_events(t) + self.decisions.events(
+                    mode, percepts, self.perception, behaviour
+                )
+                for event in events:
                     change = self.machine.fire(event, percepts)
                     if change is not None:
                         modes.append(
@@ -185,7 +200,9 @@ class Session:
                 for text in self.task.events:
                     self.logger.log_text(t, tick, f"task: {text}")
                 self.task.events.clear()
-                new_reference = self.safety.update(command)
+                new_reference = self.safety.update(command, depth=percepts.depth, t=t)
+                if self.scripted_contacts is not None and self.cell is not None:
+                    self.scripted_contacts.apply(self.cell, t)
                 self.sink.command(new_reference)
                 self.logger.log_tick(
                     TickRecord(
@@ -222,6 +239,7 @@ class Session:
             ticks=ticks_done,
             modes=modes,
             task_cycles=self.task.cycles,
+            task_progress=self.task.progress,
             max_tracking_error_rad=self.cell.max_tracking_error_rad if self.cell else 0.0,
             jerk_limiter_failures=self.safety.limiter.failures,
             end_stop_hits=self.cell.arm.end_stop_hits if self.cell else 0,
@@ -285,14 +303,19 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
     )
     posture_deg = config.task.posture_deg or config.robot.q0_deg
     behaviours: dict[Mode, Behaviour] = {
-        Mode.COEXISTENCE: Coexistence(task=task, posture=np.radians(np.array(posture_deg))),
+        Mode.COEXISTENCE: Coexistence(
+            task=task,
+            posture=np.radians(np.array(posture_deg)),
+            tool_radius_m=robot.control_points[-1].radius_m,
+            wait_for_blocked_goal=config.avoidance.method != "none",
+        ),
         Mode.CONTACTLESS: Hold("contactless"),
-        Mode.PHYSICAL: Hold("physical"),
-        Mode.REFLEX: Hold("reflex"),
+        Mode.PHYSICAL: HandGuiding(posture=np.radians(np.array(posture_deg))),
+        Mode.REFLEX: Reflex(robot=robot),
         Mode.STOPPED: Hold("stopped"),
         Mode.FAULT: Hold("fault"),
     }
-    safety = SafetyFilter(robot=robot, q0=q0, period_s=config.period_s)
+    safety = SafetyFilter(robot=robot, q0=q0, period_s=config.period_s, config=config.avoidance)
     background = None
     if cell.camera is not None and config.perception.background == "rendered":
         k = cell.camera.camera.intrinsics
@@ -303,7 +326,35 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
             max_range_m=k.max_range_m,
             k_sigma=config.perception.k_sigma,
         )
-    perception = PerceptionStack(robot=robot, config=config.perception, background=background)
+    calibration_path = config.collaboration.contact_calibration or str(
+        default_calibration_path(config.robot.model)
+    )
+    estimator = ContactEstimator(
+        robot=robot,
+        calibration=load_contact_calibration(calibration_path),
+        period_s=config.period_s,
+    )
+    perception = PerceptionStack(
+        robot=robot, config=config.perception, collaboration=config.collaboration,
+        background=background, contact=estimator,
+    )  # fmt: skip
+    scripted = None
+    if config.contacts:
+        scripted = ScriptedContacts(
+            robot=robot,
+            contacts=[
+                ScriptedContact(
+                    link=c.link,
+                    point_link_m=(c.point_link_m[0], c.point_link_m[1], c.point_link_m[2]),
+                    force_world_n=(c.force_world_n[0], c.force_world_n[1], c.force_world_n[2]),
+                    onset_s=c.onset_s,
+                    rise_s=c.rise_s,
+                    hold_s=c.hold_s,
+                    fall_s=c.fall_s,
+                )
+                for c in config.contacts
+            ],
+        )
     return Session(
         config=config,
         robot=robot,
@@ -315,4 +366,5 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
         logger=logger or NullLogger(),
         perception=perception,
         cell=cell,
+        scripted_contacts=scripted,
     )

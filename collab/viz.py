@@ -153,6 +153,7 @@ class RerunLogger:
         self._person_shown = False
         self._contacts_shown = False
         self._skeleton_shown = False
+        self._contact_shown = False
 
     # --- the Logger protocol -------------------------------------------------------------------
 
@@ -197,6 +198,36 @@ class RerunLogger:
         self._columns.append(self._ds_distance)
         self._depth_percept: DepthPercept | None = None
         self._control_points = session.robot.control_point_positions
+        self._safety = session.safety
+        joints = list(session.robot.joint_names)
+        xyz = ["x", "y", "z"]
+        for path, series in (
+            ("plots/avoidance/task_velocity", xyz),
+            ("plots/avoidance/repulsion", xyz),
+            ("plots/avoidance/commanded", joints),
+            ("plots/avoidance/upper_bound", joints),
+            ("plots/avoidance/lower_bound", joints),
+            ("plots/contact/residual", joints),
+            ("plots/contact/threshold", [f"{j} threshold" for j in joints]),
+            ("plots/contact/detected", ["detected"]),
+        ):
+            rec.log(path, rr.SeriesLines(names=series), static=True)
+        self._task_velocity = _Columns("plots/avoidance/task_velocity", 3)
+        self._repulsion = _Columns("plots/avoidance/repulsion", 3)
+        self._commanded = _Columns("plots/avoidance/commanded", n)
+        self._upper = _Columns("plots/avoidance/upper_bound", n)
+        self._lower = _Columns("plots/avoidance/lower_bound", n)
+        self._residual = _Columns("plots/contact/residual", n)
+        self._threshold = _Columns("plots/contact/threshold", n)
+        self._detected = _Columns("plots/contact/detected", 1)
+        self._columns += [
+            self._task_velocity, self._repulsion, self._commanded, self._upper, self._lower,
+            self._residual, self._threshold, self._detected,
+        ]  # fmt: skip
+        estimator = session.perception.estimator
+        self._thresholds = None if estimator is None else np.asarray(estimator.thresholds)
+        self._perception = session.perception
+        self._was_detected = False
         if self._has_person:
             names = [cp.name for cp in session.robot.control_points]
             rec.log("plots/truth/distance", rr.SeriesLines(names=["robot-person"]), static=True)
@@ -225,13 +256,34 @@ class RerunLogger:
             if self._depth_percept is not None:
                 d = self._depth_percept.distance
                 self._ds_distance.add(tick, t, np.where(np.isfinite(d), d, np.nan))
+            safety = self._safety
+            self._task_velocity.add(tick, t, safety.last_task_twist[:3])
+            self._repulsion.add(tick, t, safety.last_repulsion)
+            self._commanded.add(tick, t, safety.last_target_velocity)
+            self._upper.add(tick, t, safety.last_upper)
+            self._lower.add(tick, t, safety.last_lower)
+            contact = self._perception.contact
+            if contact is not None and self._thresholds is not None:
+                self._residual.add(tick, t, contact.residual)
+                self._threshold.add(tick, t, self._thresholds)
+                self._detected.add(tick, t, np.array([float(contact.detected)]))
             if full:
                 for columns in self._columns:
                     columns.flush(self.rec)
         if record.depth is not None:
             self._depth_percept = record.depth
+        contact = self._perception.contact
+        detected = contact is not None and contact.detected
+        if detected != self._was_detected:
+            self._was_detected = detected
+            self._at(tick, t)
+            text = "contact detected" if detected else "contact over"
+            if detected and contact is not None and contact.link:
+                text += f" on {contact.link}"
+            self.rec.log("events", rr.TextLog(text, level="WARN" if detected else "INFO"))
         if tick % self.scene_every == 0:
             self._log_scene(record)
+            self._log_contact_arrows(record)
         observation = record.observation
         if observation.depth is not None and observation.t >= self._next_depth_t - 1e-9:
             self._next_depth_t = observation.t + self._depth_every_s
@@ -344,7 +396,6 @@ class RerunLogger:
         elif self._contacts_shown:
             self.rec.log("world/contacts", rr.Clear(recursive=False))
             self._contacts_shown = False
-        self._skeleton_shown = False
 
     def _log_camera(self, camera: Camera) -> None:
         self._camera = camera
@@ -373,6 +424,33 @@ class RerunLogger:
                 blob=depth_png(frame.depth, n), media_type="image/png", meter=1000.0
             ),
         )
+
+    def _log_contact_arrows(self, record: TickRecord) -> None:
+        """The estimated contact force at its point, beside the simulator's true forces."""
+        contact = self._perception.contact
+        if (
+            contact is not None
+            and contact.detected
+            and contact.point is not None
+            and contact.force is not None
+        ):
+            self.rec.log(
+                "world/contact/force",
+                rr.Arrows3D(
+                    origins=[contact.point - np.asarray(contact.force) * CONTACT_ARROW_M_PER_N],
+                    vectors=[np.asarray(contact.force) * CONTACT_ARROW_M_PER_N],
+                    colors=_FORCE_COLOR,
+                    labels=[f"estimated {np.linalg.norm(contact.force):.0f} N"],
+                ),
+            )
+            self.rec.log(
+                "world/contact/point",
+                rr.Points3D([contact.point], radii=0.012, colors=_FORCE_COLOR),
+            )
+            self._contact_shown = True
+        elif self._contact_shown:
+            self.rec.log("world/contact", rr.Clear(recursive=True))
+            self._contact_shown = False
 
     def _log_obstacles(self, tick: int, percept: DepthPercept) -> None:
         """The obstacle pixels: as an image beside the depth image, and as points in W."""

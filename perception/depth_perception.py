@@ -48,6 +48,20 @@ class DepthPercept:
     repulsive_pivot: FloatArray  # [m/s] (n, 3) the same, turned by the pivot method
     obstacle_pixels: int  # obstacle pixels in the frame
     obstacles: ObstacleRows = field(repr=False)  # the obstacle pixels (`.to_image()` to draw them)
+    camera: Camera = field(repr=False)
+    space: DepthSpaceParams = field(repr=False)
+
+    def distance_of(self, points_world: FloatArray, radii: FloatArray) -> FloatArray:
+        """[m] depth-space distances of other points (W) to this frame's obstacles, less radii.
+
+        For a behaviour's own points of interest, e.g. a goal it is about to move to.
+        """
+        k = self.camera.intrinsics
+        result = distances_fast(
+            self.obstacles, (k.width, k.height), self.camera.to_camera(np.atleast_2d(points_world)),
+            np.asarray(radii, dtype=float), fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, params=self.space,
+        )  # fmt: skip
+        return result.distance
 
 
 class DepthPerception:
@@ -96,9 +110,22 @@ class DepthPerception:
             frame.depth, threshold=self._threshold, background_threshold=self._background
         )
 
-    def update(self, frame: DepthFrame, q: FloatArray) -> DepthPercept:
+    def update(
+        self,
+        frame: DepthFrame,
+        q: FloatArray,
+        *,
+        allowed: tuple[FloatArray, float] | None = None,  # ([m] (k, 3) centres in W, [m] radius)
+    ) -> DepthPercept:
+        """The percept of a frame for the robot at joint state q; the obstacle pixels inside the
+        `allowed` balls (the collaborating hand and forearm, when contact is allowed) do not
+        count."""
         k = self.camera.intrinsics
         rows = self.obstacles(frame, q)
+        if allowed is not None:
+            centres = self.camera.to_camera(np.atleast_2d(np.asarray(allowed[0], dtype=float)))
+            radii = np.full(len(centres), allowed[1])
+            rows = rows.without_spheres(centres, radii, fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy)
         points = self.camera.to_camera(self.robot.control_point_positions(q))
         result = distances_fast(
             rows, (k.width, k.height), points, self.radii,
@@ -116,4 +143,6 @@ class DepthPerception:
             repulsive_pivot=self.pivot.update(frame.t, repulsive),
             obstacle_pixels=len(rows.columns),
             obstacles=rows,
+            camera=self.camera,
+            space=self.config.space,
         )

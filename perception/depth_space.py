@@ -72,11 +72,67 @@ class ObstacleRows:
         image[rows, self.columns] = self.depths
         return image
 
+    def without_spheres(
+        self, centres: FloatArray, radii: FloatArray, *, fx: float, fy: float, cx: float, cy: float
+    ) -> ObstacleRows:
+        """The rows less the pixels whose point lies inside any ball (centres in the camera frame
+        [m], (k, 3)): a part of the person that is allowed near the robot."""
+        if len(self.columns) == 0 or len(centres) == 0:
+            return self
+        row_start, columns, depths = _without_spheres(
+            self.row_start,
+            self.columns,
+            self.depths,
+            np.ascontiguousarray(np.atleast_2d(centres), dtype=np.float64),
+            np.ascontiguousarray(np.atleast_1d(radii), dtype=np.float64),
+            fx,
+            fy,
+            cx,
+            cy,
+        )
+        return ObstacleRows(row_start=row_start, columns=columns, depths=depths)
+
     @staticmethod
     def from_image(obstacles: FloatArray) -> ObstacleRows:
         """From a depth image whose non-obstacle pixels are inf or NaN."""
         row_start, columns, depths = _rows_of(np.ascontiguousarray(obstacles, dtype=np.float32))
         return ObstacleRows(row_start=row_start, columns=columns, depths=depths)
+
+
+@numba.njit(cache=True)
+def _without_spheres(
+    row_start: IntArray,
+    columns: IntArray,
+    depths: FloatArray,
+    centres: FloatArray,
+    radii: FloatArray,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+) -> tuple[IntArray, IntArray, FloatArray]:  # pragma: no cover - compiled
+    rows = row_start.shape[0] - 1
+    out_start = np.zeros(rows + 1, dtype=np.int64)
+    out_columns = np.empty(columns.shape[0], dtype=np.int64)
+    out_depths = np.empty(columns.shape[0], dtype=np.float64)
+    k = 0
+    for v in range(rows):
+        for j in range(row_start[v], row_start[v + 1]):
+            z = depths[j]
+            x = (columns[j] - cx) / fx * z
+            y = (v - cy) / fy * z
+            inside = False
+            for s in range(centres.shape[0]):
+                dx, dy, dz = x - centres[s, 0], y - centres[s, 1], z - centres[s, 2]
+                if dx * dx + dy * dy + dz * dz <= radii[s] * radii[s]:
+                    inside = True
+                    break
+            if not inside:
+                out_columns[k] = columns[j]
+                out_depths[k] = z
+                k += 1
+        out_start[v + 1] = k
+    return out_start, out_columns[:k].copy(), out_depths[:k].copy()
 
 
 @numba.njit(cache=True)

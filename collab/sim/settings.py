@@ -34,8 +34,8 @@ class CameraConfig:
     """A Kinect v1-like depth camera looking at the cell."""
 
     enabled: bool = True
-    position_m: tuple[float, ...] = (2.2, -2.0, 1.3)  # [m] in W, about 2.9 m from the target
-    target_m: tuple[float, ...] = (0.6, 0.1, 0.05)  # [m] the point at the image centre
+    position_m: tuple[float, ...] = (1.5, -2.4, 1.8)  # [m] in W: beside and above, about 3 m away
+    target_m: tuple[float, ...] = (0.55, 0.05, 0.1)  # [m] the point at the image centre
     rate_hz: float = 30.0  # [Hz]
     width: int = 640  # [px]
     height: int = 480  # [px]

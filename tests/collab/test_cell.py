@@ -50,8 +50,11 @@ class Keep(NullLogger):
 
 @pytest.fixture(scope="module")
 def default_run() -> tuple[dict, Keep, Session]:
+    """The default scenario without avoidance: the cell as it is, person and robot meeting."""
     keep = Keep()
-    session = build_simulated_session(load_session_config("default"), logger=keep)
+    base = load_session_config("default")
+    config = dataclasses.replace(base, avoidance=dataclasses.replace(base.avoidance, method="none"))
+    session = build_simulated_session(config, logger=keep)
     return session.run().to_json_dict(), keep, session
 
 

@@ -82,3 +82,10 @@ def test_an_event_the_mode_ignores_is_not_a_transition() -> None:
     config = dataclasses.replace(base, events=(ScriptedEvent(t_s=0.5, event="resume"),))
     summary = build_simulated_session(config).run().to_json_dict()
     assert [m["mode"] for m in summary["modes"]] == ["coexistence"]
+
+
+def test_the_default_scenario_has_no_collision_with_avoidance_on() -> None:
+    summary = build_simulated_session(load_session_config("default")).run().to_json_dict()
+    assert summary["collisions"] == 0
+    assert summary["min_true_distance_m"] > 0.05
+    assert summary["task_progress"] >= 1.0

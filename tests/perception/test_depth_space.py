@@ -153,3 +153,24 @@ def test_the_frustum_refinement_never_increases_a_distance() -> None:
     _, frustum = both(obstacles, points, np.zeros(10), SMALL, DepthSpaceParams(frustum=True))
     finite = np.isfinite(ray.distance)
     assert np.all(frustum.distance[finite] <= ray.distance[finite] + 1e-12)
+
+
+def test_pixels_inside_allowed_balls_are_left_out() -> None:
+    rng = np.random.default_rng(5)
+    shape = (SMALL.height, SMALL.width)
+    image = np.where(rng.random(shape) < 0.3, rng.uniform(1, 3, shape), np.inf).astype(np.float32)
+    rows = ObstacleRows.from_image(image)
+    centres, radii = np.array([[0.1, 0.0, 2.0], [-0.3, 0.2, 1.5]]), np.array([0.3, 0.4])
+    k = SMALL
+    out = rows.without_spheres(centres, radii, fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy)
+    v = np.repeat(np.arange(k.height), np.diff(rows.row_start))
+    z = rows.depths
+    points = np.stack([(rows.columns - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z], axis=1)
+    keep = np.all(
+        [np.sum((points - c) ** 2, axis=1) > r * r for c, r in zip(centres, radii, strict=True)],
+        axis=0,
+    )
+    assert 0 < keep.sum() < len(keep)
+    assert np.array_equal(out.columns, rows.columns[keep])
+    assert np.array_equal(out.depths, rows.depths[keep])
+    assert np.array_equal(np.repeat(np.arange(k.height), np.diff(out.row_start)), v[keep])

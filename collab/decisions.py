@@ -1,0 +1,76 @@
+"""Events from percepts: what the contact, the person and the behaviours say to the mode machine.
+
+- A contact's onset (the estimator's detection rising) is intentional when contact is allowed
+  (contactless or physical collaboration), it is on one of the tool links, and the collaborating
+  hand is at it (within hand_radius_m of the contact point, or of the tool when the point is not
+  known); any other contact is accidental. Both carry what the decision read.
+- In physical collaboration, hand guiding's `released` is contact_released.
+- In the reflex, the reflex's `done` is reflex_done.
+- In collaboration, a person untracked for human_lost_s is human_lost.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from behaviours.behaviour import Behaviour
+from behaviours.percepts import Percepts
+from collab.config import CollaborationConfig
+from collab.modes import Event, Mode
+from collab.perception_stack import PerceptionStack
+
+FloatArray = np.ndarray
+
+COLLABORATING = (Mode.CONTACTLESS, Mode.PHYSICAL)
+
+
+class Decisions:
+    def __init__(self, *, collaboration: CollaborationConfig) -> None:
+        self.collaboration = collaboration
+        self._was_detected = False
+
+    def events(
+        self, mode: Mode, percepts: Percepts, stack: PerceptionStack, behaviour: Behaviour
+    ) -> list[Event]:
+        t = percepts.t
+        out: list[Event] = []
+        contact = percepts.contact
+        detected = contact is not None and contact.detected
+        if detected and not self._was_detected:
+            name, data = self.classify(mode, percepts, stack)
+            out.append(Event(name=name, source="contact", t=t, data=data))
+        self._was_detected = detected
+        if mode is Mode.PHYSICAL and getattr(behaviour, "released", False):
+            out.append(Event(name="contact_released", source="contact", t=t))
+        if mode is Mode.REFLEX and getattr(behaviour, "done", False):
+            out.append(Event(name="reflex_done", source="reflex", t=t))
+        if mode in COLLABORATING:
+            seen = stack.skeleton_t
+            if seen is None or t - seen > self.collaboration.human_lost_s:
+                out.append(
+                    Event(name="human_lost", source="perception", t=t, data={"last_seen_s": seen})
+                )
+        return out
+
+    def classify(
+        self, mode: Mode, percepts: Percepts, stack: PerceptionStack
+    ) -> tuple[str, dict[str, Any]]:
+        contact = percepts.contact
+        assert contact is not None
+        hand = stack.hand()
+        where = contact.point if contact.point is not None else percepts.tool_pose[:3, 3]
+        hand_distance = float(np.linalg.norm(hand - where)) if hand is not None else None
+        data: dict[str, Any] = {
+            "mode": mode.value,
+            "link": contact.link,
+            "hand_distance_m": None if hand_distance is None else round(hand_distance, 3),
+        }
+        intentional = (
+            mode in COLLABORATING
+            and contact.link in self.collaboration.tool_links
+            and hand_distance is not None
+            and hand_distance <= self.collaboration.hand_radius_m
+        )
+        return ("contact_intentional" if intentional else "contact_accidental"), data
