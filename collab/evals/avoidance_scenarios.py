@@ -188,7 +188,7 @@ def scenarios(tool_at: ToolAt, base: SessionConfig) -> list[Scenario]:
     elbow = np.array([0.35, 0.0, 0.65])
     waving: list[MotionConfig] = [MotionConfig(kind="stand", duration_s=1.0)]
     for k in range(8):
-        offset = np.array([0.05, 0.25 if k % 2 else -0.25, 0.05])
+        offset = np.array([0.12, 0.25 if k % 2 else -0.25, 0.05])  # sweeping past, 12 cm in front
         waving.append(_reach(elbow + offset, 0.8))
     waving.append(MotionConfig(kind="retract"))
     out.append(
