@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from collab.sim.body import FOREARM_H, HAND_H, UPPER_ARM_H, neutral_pose
+from collab.sim.gesture_motions import ease, keyframes
 from collab.sim.settings import MotionConfig
 from perception.skeleton import Joint
 
@@ -60,15 +61,16 @@ def _ry(angle: float) -> FloatArray:
 
 
 def _two_link(
-    shoulder: FloatArray, target: FloatArray, l1: float, l2: float, side: str
+    shoulder: FloatArray, target: FloatArray, l1: float, l2: float, outward: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """(elbow, reached point) of an arm from `shoulder` towards `target`, elbow down and out."""
+    """(elbow, reached point) of an arm from `shoulder` towards `target`: the elbow down and a
+    little out, or, for a hand above the shoulder, out to the side and a little up."""
     offset = target - shoulder
     d = float(np.linalg.norm(offset))
     u = offset / d if d > 1e-9 else np.array([1.0, 0.0, 0.0])
     d = min(max(d, abs(l1 - l2) + 1e-6), l1 + l2 - 1e-6)
-    outward = 1.0 if side == "left" else -1.0
-    pole = np.array([0.0, 0.4 * outward, -1.0])
+    up = np.array([0.0, 0.0, 1.0])
+    pole = outward + 0.3 * up if offset[2] > 0.0 else 0.4 * outward - up
     w = pole - (pole @ u) * u
     n = float(np.linalg.norm(w))
     w = w / n if n > 1e-9 else np.array([0.0, 0.0, -1.0])
@@ -128,12 +130,13 @@ def skeleton_of(pose: Pose, *, height_m: float, floor_z: float) -> FloatArray:
             world[_UPPER_BODY] = (world[_UPPER_BODY] - pelvis) @ R_lean.T + pelvis
         for side, target in targets.items():
             shoulder_j, elbow_j, wrist_j, hand_j = _ARM[side]
+            outward = lateral if side == "left" else -lateral
             elbow, reached = _two_link(
                 world[shoulder_j],
                 np.asarray(target),
                 UPPER_ARM_H * H,
                 (FOREARM_H + HAND_H) * H,
-                side,
+                outward,
             )
             world[elbow_j] = elbow
             world[wrist_j] = elbow + (reached - elbow) * (FOREARM_H / (FOREARM_H + HAND_H))
@@ -191,6 +194,8 @@ class Segment:
     end: Pose
     hand_from: tuple[float, float, float] | None = None  # reach/retract: where the hand starts
     hand_to: tuple[float, float, float] | None = None
+    # gesture: ([s] from t0, left, right) hand targets in W; None is the hand at rest
+    keyframes: tuple[tuple[float, FloatArray | None, FloatArray | None], ...] = ()
 
 
 class MotionTimeline:
@@ -238,6 +243,8 @@ class MotionTimeline:
             return Segment(
                 t0=t0, t1=t0 + abs(delta) / TURN_RATE_RAD_S, motion=motion, start=pose, end=end
             )
+        if kind == "gesture":
+            return self._gesture(motion, t0, pose)
         speed = motion.speed_m_s or REACH_SPEED_M_S
         side = motion.hand
         hand = self._hand(pose, side)
@@ -255,6 +262,53 @@ class MotionTimeline:
             hand_from=start_hand, hand_to=target,
         )  # fmt: skip
 
+    def _gesture(self, motion: MotionConfig, t0: float, pose: Pose) -> Segment:
+        """Keyframes of the gesture in the person's frame, turned into W at this pose."""
+        R = np.array(
+            [
+                [math.cos(pose.yaw), -math.sin(pose.yaw), 0.0],
+                [math.sin(pose.yaw), math.cos(pose.yaw), 0.0],
+                [0.0, 0.0, 1.0],
+            ]
+        )
+        origin = np.array([pose.xy[0], pose.xy[1], self.floor_z])
+        target = None
+        if motion.to_m:
+            target = R.T @ (np.asarray(motion.to_m, dtype=float) - origin)
+        frames = keyframes(
+            motion.gesture, self.height_m, target_body=target, hold_s=motion.duration_s
+        )
+
+        def world(p: FloatArray | None) -> FloatArray | None:
+            return None if p is None else np.asarray(R @ p + origin)
+
+        keys = tuple((t, world(left), world(right)) for t, left, right in frames)
+        rest = replace(pose, left=None, right=None)
+        return Segment(
+            t0=t0, t1=t0 + keys[-1][0], motion=motion, start=rest, end=rest, keyframes=keys
+        )
+
+    def _keyframed(self, segment: Segment, dt: float) -> Pose:
+        rest_left = self._hand(segment.start, "left")
+        rest_right = self._hand(segment.start, "right")
+        previous: tuple[float, FloatArray | None, FloatArray | None] = (0.0, None, None)
+        for key in segment.keyframes:
+            if dt <= key[0]:
+                f = ease((dt - previous[0]) / max(key[0] - previous[0], 1e-9))
+                hands = []
+                for i, rest in ((1, rest_left), (2, rest_right)):
+                    a = rest if previous[i] is None else previous[i]
+                    b = rest if key[i] is None else key[i]
+                    p = np.asarray(a) + f * (np.asarray(b) - np.asarray(a))
+                    hands.append(
+                        None
+                        if previous[i] is None and key[i] is None
+                        else (float(p[0]), float(p[1]), float(p[2]))
+                    )
+                return replace(segment.start, left=hands[0], right=hands[1])
+            previous = key
+        return segment.end
+
     def pose(self, t: float) -> Pose:
         for segment in self.segments:
             if t < segment.t1:
@@ -265,6 +319,8 @@ class MotionTimeline:
         motion, start = segment.motion, segment.start
         if motion.kind == "stand":
             return start
+        if motion.kind == "gesture":
+            return self._keyframed(segment, dt)
         if motion.kind == "sway":
             phase = 2 * math.pi * dt / 4.0  # [rad] a 4 s sway period
             side = (

@@ -59,16 +59,19 @@ class CameraConfig:
 class MotionConfig:
     """One step of a procedural motion (see collab/sim/motions.py for the kinds)."""
 
-    kind: str  # stand | walk | turn | reach | retract | sway
-    duration_s: float = 0.0  # [s] stand, sway; reach/retract: hold at the end for this long
-    to_m: tuple[float, ...] = ()  # [m] walk: (x, y) on the floor; reach: (x, y, z) in W
+    kind: str  # stand | walk | turn | reach | retract | sway | gesture
+    duration_s: float = 0.0  # [s] stand, sway; reach/retract/gesture: hold for this long
+    to_m: tuple[float, ...] = ()  # [m] walk: (x, y) on the floor; reach, point: (x, y, z) in W
     yaw_deg: float = 0.0  # [deg] turn: the heading to turn to (0: facing +x of W)
     speed_m_s: float = 0.0  # [m/s] walk, reach, retract; 0 means the kind's default
     hand: str = "right"  # reach, retract: "left" or "right"
     amplitude_m: float = 0.02  # [m] sway
+    gesture: str = (
+        ""  # gesture: start | stop | point | handover | wave (collab/sim/gesture_motions.py)
+    )
 
     def __post_init__(self) -> None:
-        kinds = ("stand", "walk", "turn", "reach", "retract", "sway")
+        kinds = ("stand", "walk", "turn", "reach", "retract", "sway", "gesture")
         require(self.kind in kinds, f"motion kind {self.kind!r}: valid: {', '.join(kinds)}")
         require(self.duration_s >= 0 and self.speed_m_s >= 0, f"{self.kind}: times and speeds >= 0")
         require(self.hand in ("left", "right"), f"{self.kind}: hand must be 'left' or 'right'")
@@ -76,6 +79,13 @@ class MotionConfig:
             require(len(self.to_m) == 2, "walk needs to_m = [x, y] [m] on the floor")
         if self.kind == "reach":
             require(len(self.to_m) == 3, "reach needs to_m = [x, y, z] [m] in W")
+        if self.kind == "gesture":
+            gestures = ("start", "stop", "point", "handover", "wave")
+            require(
+                self.gesture in gestures, f"gesture {self.gesture!r}: valid: {', '.join(gestures)}"
+            )
+            if self.gesture == "point":
+                require(len(self.to_m) == 3, "a point gesture needs to_m = [x, y, z] [m] in W")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -1,6 +1,8 @@
 """The simulated skeleton tracker: the person's joints as a Kinect-like tracker reports them.
 
-Skeletons come in the camera's optical frame, with Gaussian noise on every joint, per-joint
+Skeletons come in the camera's optical frame, with Gaussian noise on every joint (correlated in
+time, as the Kinect's own smoothing leaves it: a first-order process with a 0.2 s time constant,
+so a still person's joints drift rather than jump), per-joint
 confidence (1 seen, 0.5 inferred: outside the image or hidden behind something nearer, as the
 Kinect SDK's "inferred" state), and moments of lost tracking: a Poisson process of dropouts, and
 whenever the person's hips are outside the image or the depth range.
@@ -19,6 +21,7 @@ FloatArray = np.ndarray
 IntArray = np.ndarray
 
 INFERRED = 0.5  # [-] confidence of a joint the tracker cannot see
+NOISE_TIME_CONSTANT_S = 0.2  # [s] of the joints' noise
 OCCLUSION_MARGIN_M = 0.1  # [m] a surface this much nearer than a joint hides it
 
 
@@ -28,6 +31,7 @@ class SimulatedSkeletonTracker:
         self.config = config
         self._rng = rng
         self._lost_until = -np.inf
+        self._noise = rng.normal(0.0, config.noise_m, size=(N_JOINTS, 3))
 
     def observe(
         self,
@@ -63,8 +67,11 @@ class SimulatedSkeletonTracker:
             vi = np.clip(np.round(v).astype(int), 0, k.height - 1)
             hidden = (depth[vi, ui] < z - OCCLUSION_MARGIN_M) & (labels[vi, ui] != PERSON)
             confidence = np.where(inside & hidden, INFERRED, confidence)
-        positions = self.camera.to_camera(joints_world)
-        positions = positions + self._rng.normal(0.0, config.noise_m, size=positions.shape)
+        a = float(np.exp(-period / NOISE_TIME_CONSTANT_S))
+        self._noise = a * self._noise + np.sqrt(1 - a * a) * self._rng.normal(
+            0.0, config.noise_m, size=(N_JOINTS, 3)
+        )
+        positions = self.camera.to_camera(joints_world) + self._noise
         return Skeleton(
             t=t, positions=positions, confidence=confidence, tracked=True, frame="camera"
         )

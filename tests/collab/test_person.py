@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 
 from collab.sim.body import BODY_PARTS, body_capsules, estimate_height, neutral_pose
+from collab.sim.gesture_motions import GESTURE_NAMES
 from collab.sim.motions import MotionTimeline, Pose, skeleton_of, travel_time
 from collab.sim.person import TrackMotion
 from collab.sim.settings import MotionConfig, TrackerConfig
-from collab.sim.tracker import SimulatedSkeletonTracker
+from collab.sim.tracker import NOISE_TIME_CONSTANT_S, SimulatedSkeletonTracker
 from perception.camera import Camera, Intrinsics, look_at
+from perception.gestures import GestureRecognizer
 from perception.skeleton import Joint, SkeletonTrack, format_skeleton_rows, read_skeleton_csv
 
 FLOOR_Z = -0.75
@@ -159,8 +161,39 @@ def test_the_tracker_reports_noisy_joints_in_the_camera_frame() -> None:
         skeleton = tracker.observe(i / 30, truth)
         assert skeleton.tracked and skeleton.frame == "camera"
         errors.append(skeleton.positions - camera.to_camera(truth))
-    assert np.std(np.array(errors)) == pytest.approx(0.015, rel=0.05)
+    errors_ = np.array(errors)
+    assert np.std(errors_) == pytest.approx(0.015, rel=0.1)
+    # correlated in time with a 0.2 s constant: successive frames 1/30 s apart correlate by ~0.85
+    lag1 = np.mean(errors_[1:] * errors_[:-1]) / np.mean(errors_**2)
+    assert lag1 == pytest.approx(math.exp(-1 / 30 / NOISE_TIME_CONSTANT_S), abs=0.05)
     assert not tracker.observe(10.0, None).tracked
+
+
+@pytest.mark.parametrize("gesture", GESTURE_NAMES)
+def test_a_gesture_step_through_the_tracker_is_recognised_as_that_gesture(gesture: str) -> None:
+    camera = Camera(
+        intrinsics=Intrinsics(),
+        T_world_camera=look_at(np.array([0.0, -0.5, 1.0]), np.array([1.5, 0.0, 0.0])),
+    )
+    tracker = SimulatedSkeletonTracker(
+        camera=camera,
+        config=TrackerConfig(noise_m=0.01, dropout_rate_hz=0.0),
+        rng=np.random.default_rng(3),
+    )
+    motion = timeline(
+        MotionConfig(kind="stand", duration_s=1.0),
+        MotionConfig(kind="gesture", gesture=gesture, to_m=(0.6, 0.3, 0.0)),
+        MotionConfig(kind="stand", duration_s=1.5),
+        start=(1.5, 0.0),
+    )
+    recognizer = GestureRecognizer()
+    T_world_camera = camera.T_world_camera
+    found = []
+    for i in range(int(motion.duration_s * 30)):
+        t = i / 30
+        seen = tracker.observe(t, motion.skeleton(t)).transformed(T_world_camera, "world")
+        found += [event.gesture for event in recognizer.update(seen)]
+    assert found == [gesture]
 
 
 def test_a_person_out_of_view_is_not_tracked_and_dropouts_happen() -> None:
