@@ -9,6 +9,7 @@ import numpy as np
 from behaviours.command import JointReference
 from perception.contact import ContactPercept
 from perception.depth_perception import DepthPercept
+from perception.person import PersonPercept
 from perception.robot import JointState
 
 FloatArray = np.ndarray
@@ -24,3 +25,4 @@ class Percepts:
     tool_pose: FloatArray  # 4x4 pose of the tool in W at the reference
     depth: DepthPercept | None = None  # the latest depth-space percept (None before the first)
     contact: ContactPercept | None = None  # the contact estimator's view, when it runs
+    person: PersonPercept | None = None  # the latest tracked person (None: nobody seen yet)
