@@ -185,11 +185,10 @@ def test_the_recognizer_can_run_a_subset_and_refuses_unknown_names() -> None:
     assert set(BUILT_IN) == set(GESTURES)
 
 
-def test_goggles_are_not_a_stop_because_the_hands_are_ahead_of_the_head() -> None:
-    """Without the ahead-of-head and elbow rules, hands round the eyes would be a stop."""
-    loose = dataclasses.replace(
-        RecognizerConfig().stop, max_ahead_of_head=math.inf, elbows_above_shoulders=-1.0
-    )
+def test_goggles_are_not_a_stop_because_the_elbows_are_low_and_the_hands_ahead() -> None:
+    """Hands round the eyes keep the elbows at shoulder height and the hands in front of the
+    face; with the elbow rule loosened, they would be a stop."""
+    loose = dataclasses.replace(RecognizerConfig().stop, elbows_above_shoulders=-1.0)
     track = varied("goggles", 0).track
     assert events_of(track) == []
     assert [
@@ -197,11 +196,29 @@ def test_goggles_are_not_a_stop_because_the_hands_are_ahead_of_the_head() -> Non
     ] == ["stop"]
 
 
+def test_a_stop_survives_one_forearm_folded_down_by_the_tracker() -> None:
+    """Hands behind the head can make the tracker fold one forearm down from its raised elbow;
+    the other hand on the head and both elbows raised still make one stop."""
+    sequence = varied("stop", 2)
+    track = sequence.track
+    positions = track.positions.copy()
+    action_t = sequence.labels[0][0]
+    held = np.flatnonzero((track.t > action_t + 0.1) & (track.t < action_t + 1.0))
+    elbow = positions[held, Joint.ELBOW_RIGHT]
+    forearm = np.linalg.norm(positions[held, Joint.WRIST_RIGHT] - elbow, axis=1)[:, None]
+    down = np.array([0.0, 0.0, -1.0])
+    positions[held, Joint.WRIST_RIGHT] = elbow + forearm * down
+    positions[held, Joint.HAND_RIGHT] = elbow + 1.3 * forearm * down
+    folded = dataclasses.replace(track, positions=positions)
+    assert [e.gesture for e in events_of(folded)] == ["stop"]
+
+
 @pytest.mark.parametrize(
     ("section", "change", "message"),
     [
         ("start", {"hysteresis": 0.0}, "must be > 0"),
-        ("stop", {"settle_speed_1_s": -1.0}, "must be > 0"),
+        ("stop", {"max_hand_to_head": -1.0}, "must be > 0"),
+        ("stop", {"hold_s": -0.1}, "must be >= 0"),
         ("point", {"min_depression_deg": 80.0}, "min_depression_deg < max_depression_deg"),
         ("handover", {"robot_position_m": (0.0, 0.0)}, "needs 3 numbers"),
         ("wave", {"reversals": 0}, "reversals >= 1"),
