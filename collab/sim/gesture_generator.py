@@ -23,7 +23,7 @@ from perception.skeleton import N_JOINTS, SkeletonTrack
 FloatArray = np.ndarray
 
 GESTURES = ("start", "stop", "point", "handover", "wave")
-DISTRACTORS = ("idle", "walk", "scratch_head", "goggles", "reach_up", "clap")
+DISTRACTORS = ("idle", "walk", "scratch_head", "goggles", "reach_up", "clap", "beat", "shoot")
 CUSTOM = ("circle",)  # not built in: for enrolment
 RATE_HZ = 30.0  # [Hz] the Kinect's frame rate
 
@@ -60,6 +60,8 @@ def generate(
     tail_s: float = 1.0,  # [s] and after it
     table_height_m: float = 0.0,  # [m] where `point` aims, z in W
     robot_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0),  # [m] `handover` reaches here
+    hold_s: float | None = None,  # [s] how long a held gesture is held (None: drawn); 0 for
+    #   `start` lifts and lowers the arms in one swing
 ) -> GeneratedGesture:
     """A sequence of one gesture (GESTURES), distractor (DISTRACTORS) or custom (CUSTOM)."""
     if kind not in SCRIPTS:
@@ -67,7 +69,10 @@ def generate(
     person = person or random_person(rng)
     T = person.T_world_body()
     to_body = np.linalg.inv(T)
+    if hold_s is not None and hold_s < 0:
+        raise ValueError(f"hold_s must be >= 0 [s], not {hold_s}")
     world = World(
+        hold_s=hold_s,
         table_z=table_height_m - T[2, 3],
         robot=to_body[:3, :3] @ np.asarray(robot_position_m, dtype=float) + to_body[:3, 3],
     )

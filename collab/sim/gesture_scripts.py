@@ -24,10 +24,15 @@ _SIGN = {"left": 1.0, "right": -1.0}
 
 @dataclass(frozen=True, kw_only=True)
 class World:
-    """Where the scene is, in the person's body frame."""
+    """Where the scene is, in the person's body frame, and how long poses are held."""
 
     table_z: float  # [m] the table top in the body frame
     robot: FloatArray  # [m] (3,) the robot base in the body frame
+    hold_s: float | None = None  # [s] how long a held gesture is held; None: drawn per script
+
+
+def _hold(w: World, rng: np.random.Generator, low: float, high: float) -> float:
+    return rng.uniform(low, high) if w.hold_s is None else w.hold_s
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -72,7 +77,7 @@ def _start(person: Person, rng: np.random.Generator, amp: float, w: World) -> Sc
         side_pose[side] = (_aim(person, side, (forward, 1.0, 0.0), 1.0), _pole(side, 0, 0, -1))
         top[side] = (_aim(person, side, (0.15, spread, 1.0), 1.0), _pole(side, 0, 0, -1))
     rest = _both_rest(person)
-    hold = rng.uniform(0.3, 0.9)
+    hold = _hold(w, rng, 0.0, 0.9)  # some lift and lower in one swing
     keys = [(0.0, rest), (0.5, side_pose), (0.9, top), (0.9 + hold, top)]
     keys += [(1.3 + hold, side_pose), (1.8 + hold, rest)]
     return Script(keyframes=keys, action_s=0.9)
@@ -82,11 +87,13 @@ def _stop(person: Person, rng: np.random.Generator, amp: float, w: World) -> Scr
     head = person.rest_pose()[Joint.HEAD]
     h = person.height_m
     on_head = {}
+    # From behind the crown to the front of the head (some people hold their forehead).
+    forward = rng.uniform(-0.03, 0.05) * h
     for side in ("left", "right"):
-        goal = head + np.array([rng.uniform(-0.01, 0.02) * h, _SIGN[side] * 0.05 * h, 0.05 * h])
+        goal = head + np.array([forward, _SIGN[side] * 0.05 * h, rng.uniform(0.03, 0.06) * h])
         on_head[side] = (goal, _pole(side, -0.2, 1.0, 0.2))
     rest = _both_rest(person)
-    hold = rng.uniform(0.8, 1.5)
+    hold = _hold(w, rng, 0.8, 1.5)
     keys = [(0.0, rest), (0.7, on_head), (0.7 + hold, on_head), (1.4 + hold, rest)]
     return Script(keyframes=keys, action_s=0.7)
 
@@ -105,7 +112,7 @@ def _point(person: Person, rng: np.random.Generator, amp: float, w: World) -> Sc
     wrist = shoulder + (hand - shoulder) * person.reach_m / length
     aimed = _with(person, **{side: (wrist, _pole(side, 0, 1, -1))})
     rest = _both_rest(person)
-    hold = rng.uniform(1.0, 1.6)
+    hold = _hold(w, rng, 1.0, 1.6)
     keys = [(0.0, rest), (0.8, aimed), (0.8 + hold, aimed), (1.5 + hold, rest)]
     return Script(keyframes=keys, action_s=0.8, target_m=target)
 
@@ -120,7 +127,7 @@ def _handover(person: Person, rng: np.random.Generator, amp: float, w: World) ->
     goal = person.shoulder(side) + person.reach_m * (out * toward - np.array([0.0, 0.0, drop]))
     held = _with(person, **{side: (goal, _pole(side, 0, 0.3, -1))})
     rest = _both_rest(person)
-    hold = rng.uniform(1.0, 1.6)
+    hold = _hold(w, rng, 1.0, 1.6)
     keys = [(0.0, rest), (0.8, held), (0.8 + hold, held), (1.5 + hold, rest)]
     return Script(keyframes=keys, action_s=0.8)
 
@@ -180,6 +187,48 @@ def _reach_up(person: Person, rng: np.random.Generator, amp: float, w: World) ->
     return Script(keyframes=[(0.0, rest), (0.8, top), (1.8, top), (2.6, rest)], action_s=None)
 
 
+def _beat(person: Person, rng: np.random.Generator, amp: float, w: World) -> Script:
+    """Both arms raised in a V above the head and beaten forward and down and back up, again
+    and again, like drumming on the air (MSRC-12's "beat both")."""
+    spread = rng.uniform(0.3, 0.6)
+    dip = rng.uniform(0.4, 0.7)  # how far forward the straight arms drop between beats
+    period = rng.uniform(0.4, 0.6)  # [s] one beat, down and up
+    top, low, side_pose = {}, {}, {}
+    for side in ("left", "right"):
+        pole = _pole(side, 0, 0, -1)
+        top[side] = (_aim(person, side, (0.15, spread, 1.0), 1.0), pole)
+        low[side] = (_aim(person, side, (0.15 + dip, spread, 1.0 - 0.5 * dip), 1.0), pole)
+        side_pose[side] = (_aim(person, side, (0.1, 1.0, 0.0), 1.0), pole)
+    rest = _both_rest(person)
+    hover = rng.uniform(0.0, 0.1)  # [s] at the top of each beat
+    keys: list[tuple[float, Goals]] = [(0.0, rest), (0.5, side_pose), (0.9, top)]
+    t = 0.9
+    for _ in range(int(rng.integers(3, 6))):
+        keys += [(t + hover, top), (t + hover + period / 2, low), (t + hover + period, top)]
+        t += hover + period
+    keys += [(t + 0.4, side_pose), (t + 0.9, rest)]
+    return Script(keyframes=keys, action_s=None)
+
+
+def _shoot(person: Person, rng: np.random.Generator, amp: float, w: World) -> Script:
+    """Both hands together, arms straight out in front at shoulder height, aiming; then a recoil
+    that flicks them up to above the head and back (MSRC-12's "shoot")."""
+    h = person.height_m
+    rise = rng.uniform(0.7, 0.85)  # the recoil's height, in reaches above the shoulder
+    aimed, recoil = {}, {}
+    for side in ("left", "right"):
+        pole = _pole(side, 0, 1, -1)
+        shoulder = person.shoulder(side)
+        together = np.array([0.0, _SIGN[side] * 0.01 * h, 0.0]) - np.array([0, shoulder[1], 0])
+        out = shoulder + together + np.array([0.95 * person.reach_m, 0.0, 0.0])
+        up = shoulder + together + person.reach_m * np.array([math.sqrt(1 - rise**2), 0, rise])
+        aimed[side] = (out, pole)
+        recoil[side] = (up, pole)
+    rest = _both_rest(person)
+    keys = [(0.0, rest), (0.6, aimed), (0.8, aimed), (1.0, recoil), (1.3, aimed), (1.9, rest)]
+    return Script(keyframes=keys, action_s=None)
+
+
 def _clap(person: Person, rng: np.random.Generator, amp: float, w: World) -> Script:
     h = person.height_m
     together, apart = {}, {}
@@ -225,5 +274,7 @@ SCRIPTS: dict[str, Callable[[Person, np.random.Generator, float, World], Script]
     "goggles": _goggles,
     "reach_up": _reach_up,
     "clap": _clap,
+    "beat": _beat,
+    "shoot": _shoot,
     "circle": _circle,
 }

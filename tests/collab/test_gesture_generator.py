@@ -69,3 +69,17 @@ def test_the_point_target_is_on_the_table_in_front_of_the_person() -> None:
 def test_an_unknown_kind_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown gesture 'jump'"):
         generate("jump", rng=np.random.default_rng(0))
+
+
+def test_the_hold_can_be_asked_for_and_must_not_be_negative() -> None:
+    """A start with no hold spends no time at the top; one held 1 s spends about that."""
+
+    def top_s(hold_s: float) -> float:
+        sequence = generate("start", rng=np.random.default_rng(1), hold_s=hold_s, noise_m=0.0)
+        p = sequence.track.positions
+        high = p[:, Joint.HAND_LEFT, 2] > p[:, Joint.HEAD, 2] + 0.2
+        return float(high.sum() / 30.0)
+
+    assert top_s(1.0) - top_s(0.0) == pytest.approx(1.0, abs=0.1)
+    with pytest.raises(ValueError, match="hold_s must be >= 0"):
+        generate("stop", rng=np.random.default_rng(0), hold_s=-1.0)

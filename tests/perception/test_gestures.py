@@ -213,6 +213,41 @@ def test_a_stop_survives_one_forearm_folded_down_by_the_tracker() -> None:
     assert [e.gesture for e in events_of(folded)] == ["stop"]
 
 
+def test_beats_above_the_head_are_not_a_start_because_the_hands_rise_again() -> None:
+    """Arms beaten up and down above the head pass through the start pose; the hands dipping and
+    rising again rules them out (without that rule some beats would be a start)."""
+    no_beat_rule = RecognizerConfig(
+        gestures=("start",), start=dataclasses.replace(RecognizerConfig().start, pump=math.inf)
+    )
+    loose = []
+    for seed in range(8):
+        track = varied("beat", seed).track
+        assert events_of(track) == []
+        loose += [e.gesture for e in events_of(track, GestureRecognizer(no_beat_rule))]
+    assert "start" in loose
+
+
+def test_hands_held_together_are_aiming_not_a_start() -> None:
+    """A recoil from aiming (both hands together) flicks straight arms above the head; only the
+    hands' separation tells it from a start."""
+    together = RecognizerConfig(
+        start=dataclasses.replace(RecognizerConfig().start, min_hand_separation=0.0)
+    )
+    for seed in range(3):
+        track = varied("shoot", seed).track
+        assert events_of(track) == []
+        assert [e.gesture for e in events_of(track, GestureRecognizer(together))] == ["start"]
+
+
+def test_a_start_lifted_and_lowered_in_one_swing_fires_as_the_arms_come_down() -> None:
+    """No hold at the top: the start fires when the arms come down, within 0.4 s of the top."""
+    for seed in range(4):
+        sequence = generate("start", rng=np.random.default_rng(seed), hold_s=0.0)
+        (event,) = events_of(sequence.track)
+        assert event.gesture == "start"
+        assert 0.0 <= event.t - sequence.labels[0][0] <= 0.4
+
+
 @pytest.mark.parametrize(
     ("section", "change", "message"),
     [
