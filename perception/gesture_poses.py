@@ -10,7 +10,8 @@ last event.
 `still_s`, or, for people who lift and lower in one swing, at the moment the arms come down
 after stopping at the top. Arms that pump up and down above the head, or beat in and out at head
 height (MSRC-12's "beat both"), are not a start: the hands rise again after the top, or leave the
-pose sideways rather than downwards.
+pose sideways rather than downwards; nor are straight arms flicked up with the hands together
+(the recoil of aiming, MSRC-12's "shoot").
 
 `stop` fires once the hands have been on the head for `hold_s`. Its pose asks for bent arms and
 both elbows raised: hands on the head put the elbows out to the sides, above the shoulders, while
@@ -107,7 +108,7 @@ def _both(body: BodyFeatures) -> tuple[ArmFeatures, ArmFeatures] | None:
 
 
 def _distance(a: FloatArray, b: FloatArray) -> float:
-    return math.hypot(float(a[0] - b[0]), float(a[1] - b[1]), float(a[2] - b[2]))
+    return math.dist(a.tolist(), b.tolist())  # plain floats: numpy is slow on 3-vectors
 
 
 def _fastest(left: ArmFeatures, right: ArmFeatures) -> float:
