@@ -185,11 +185,10 @@ def test_the_recognizer_can_run_a_subset_and_refuses_unknown_names() -> None:
     assert set(BUILT_IN) == set(GESTURES)
 
 
-def test_goggles_are_not_a_stop_because_the_hands_are_ahead_of_the_head() -> None:
-    """Without the ahead-of-head and elbow rules, hands round the eyes would be a stop."""
-    loose = dataclasses.replace(
-        RecognizerConfig().stop, max_ahead_of_head=math.inf, elbows_above_shoulders=-1.0
-    )
+def test_goggles_are_not_a_stop_because_the_elbows_are_low_and_the_hands_ahead() -> None:
+    """Hands round the eyes keep the elbows at shoulder height and the hands in front of the
+    face; with the elbow rule loosened, they would be a stop."""
+    loose = dataclasses.replace(RecognizerConfig().stop, elbows_above_shoulders=-1.0)
     track = varied("goggles", 0).track
     assert events_of(track) == []
     assert [
@@ -197,11 +196,64 @@ def test_goggles_are_not_a_stop_because_the_hands_are_ahead_of_the_head() -> Non
     ] == ["stop"]
 
 
+def test_a_stop_survives_one_forearm_folded_down_by_the_tracker() -> None:
+    """Hands behind the head can make the tracker fold one forearm down from its raised elbow;
+    the other hand on the head and both elbows raised still make one stop."""
+    sequence = varied("stop", 2)
+    track = sequence.track
+    positions = track.positions.copy()
+    action_t = sequence.labels[0][0]
+    held = np.flatnonzero((track.t > action_t + 0.1) & (track.t < action_t + 1.0))
+    elbow = positions[held, Joint.ELBOW_RIGHT]
+    forearm = np.linalg.norm(positions[held, Joint.WRIST_RIGHT] - elbow, axis=1)[:, None]
+    down = np.array([0.0, 0.0, -1.0])
+    positions[held, Joint.WRIST_RIGHT] = elbow + forearm * down
+    positions[held, Joint.HAND_RIGHT] = elbow + 1.3 * forearm * down
+    folded = dataclasses.replace(track, positions=positions)
+    assert [e.gesture for e in events_of(folded)] == ["stop"]
+
+
+def test_beats_above_the_head_are_not_a_start_because_the_hands_rise_again() -> None:
+    """Arms beaten up and down above the head pass through the start pose; the hands dipping and
+    rising again rules them out (without that rule some beats would be a start)."""
+    no_beat_rule = RecognizerConfig(
+        gestures=("start",), start=dataclasses.replace(RecognizerConfig().start, pump=math.inf)
+    )
+    loose = []
+    for seed in range(8):
+        track = varied("beat", seed).track
+        assert events_of(track) == []
+        loose += [e.gesture for e in events_of(track, GestureRecognizer(no_beat_rule))]
+    assert "start" in loose
+
+
+def test_hands_held_together_are_aiming_not_a_start() -> None:
+    """A recoil from aiming (both hands together) flicks straight arms above the head; only the
+    hands' separation tells it from a start."""
+    together = RecognizerConfig(
+        start=dataclasses.replace(RecognizerConfig().start, min_hand_separation=0.0)
+    )
+    for seed in range(3):
+        track = varied("shoot", seed).track
+        assert events_of(track) == []
+        assert [e.gesture for e in events_of(track, GestureRecognizer(together))] == ["start"]
+
+
+def test_a_start_lifted_and_lowered_in_one_swing_fires_as_the_arms_come_down() -> None:
+    """No hold at the top: the start fires when the arms come down, within 0.4 s of the top."""
+    for seed in range(4):
+        sequence = generate("start", rng=np.random.default_rng(seed), hold_s=0.0)
+        (event,) = events_of(sequence.track)
+        assert event.gesture == "start"
+        assert 0.0 <= event.t - sequence.labels[0][0] <= 0.4
+
+
 @pytest.mark.parametrize(
     ("section", "change", "message"),
     [
         ("start", {"hysteresis": 0.0}, "must be > 0"),
-        ("stop", {"settle_speed_1_s": -1.0}, "must be > 0"),
+        ("stop", {"max_hand_to_head": -1.0}, "must be > 0"),
+        ("stop", {"hold_s": -0.1}, "must be >= 0"),
         ("point", {"min_depression_deg": 80.0}, "min_depression_deg < max_depression_deg"),
         ("handover", {"robot_position_m": (0.0, 0.0)}, "needs 3 numbers"),
         ("wave", {"reversals": 0}, "reversals >= 1"),
