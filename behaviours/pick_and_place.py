@@ -7,14 +7,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
+from behaviours.approach import TOOL_DOWN, approach_velocity, hold_orientation
 from behaviours.command import TaskCommand
 
 FloatArray = np.ndarray
 
-#: The tool pointing straight down (z along -z of W, x along -x of W: the pose at the home q0).
-TOOL_DOWN = np.diag([-1.0, 1.0, -1.0])
+__all__ = ["TOOL_DOWN", "PickAndPlace", "Waypoint"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -52,7 +51,7 @@ class PickAndPlace:
             raise ValueError("a pick-and-place task needs at least one waypoint")
         self.waypoints = waypoints
         self.speed_m_s = speed_m_s
-        self.gain = speed_m_s / slow_radius_m  # [1/s]
+        self.slow_radius_m = slow_radius_m
         self.tolerance_m = tolerance_m
         self.orientation_gain = orientation_gain
         self.orientation = np.array(orientation, dtype=float)
@@ -90,8 +89,8 @@ class PickAndPlace:
                 self.cycles += 1
                 self.events.append(f"cycle {self.cycles} done")
             e = self.error(tool_pose)
-            distance = math.sqrt(float(e @ e))
-        gain = min(self.gain, self.speed_m_s / distance) if distance > 0 else self.gain
-        linear = e * gain
-        angular = self.orientation_gain * pin.log3(self.orientation @ tool_pose[:3, :3].T)
+        linear = approach_velocity(e, speed_m_s=self.speed_m_s, slow_radius_m=self.slow_radius_m)
+        angular = hold_orientation(
+            self.orientation, tool_pose[:3, :3], gain_1_s=self.orientation_gain
+        )
         return TaskCommand(tool_twist=np.concatenate([linear, angular]))

@@ -71,7 +71,8 @@ class SimulatedSkeletonTracker:
         self._noise = a * self._noise + np.sqrt(1 - a * a) * self._rng.normal(
             0.0, config.noise_m, size=(N_JOINTS, 3)
         )
-        positions = self.camera.to_camera(joints_world) + self._noise
+        # reported to 0.1 mm, as k / 1e4 m: a recording's text round-trips these exactly
+        positions = np.round((self.camera.to_camera(joints_world) + self._noise) * 1e4) / 1e4
         return Skeleton(
             t=t, positions=positions, confidence=confidence, tracked=True, frame="camera"
         )

@@ -1,0 +1,260 @@
+"""Contactless collaboration: the robot does what gestures and voice ask, at a safe speed.
+
+Commands (from collab/fusion.py, through the session):
+- `point(target)`: the tool goes above the target on the table (hover_m over it) and waits;
+- `place(target)`: as point, then down to place_m over the table, lets go, and back up;
+- `handover`: the tool goes to a pose in front of the person's collaborating hand (offset_m
+  towards the robot, at the hand's height), following the hand while it approaches, and waits
+  there for the person to take the object: `taken` (a contact by that hand, or the voice
+  "release") lets go and the tool retracts to where it was on entry; after handover_timeout_s it
+  retracts anyway;
+- `follow`: the tool keeps follow_distance_m from the hand, on the line from the hand to the tool;
+- `nudge(direction)`: the goal moves by nudge_m: left/right in the person's frame (their left as
+  they face the robot; +y of W when nobody is tracked), up/down along z of W;
+- `idle`: stay.
+Every goal is clamped into the workspace box. The tool cruises at speed_m_s and slows within
+slow_radius_m of a goal (behaviours/approach.py); its orientation is held pointing down. The
+safety filter still runs on top: repulsion, joint bounds, jerk limits.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from behaviours.approach import TOOL_DOWN, approach_velocity, hold_orientation
+from behaviours.command import TaskCommand
+from behaviours.percepts import Percepts
+
+FloatArray = np.ndarray
+
+COMMANDS = ("point", "place", "handover", "follow", "nudge", "taken", "idle")
+DIRECTIONS = ("left", "right", "up", "down")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ContactlessConfig:
+    speed_m_s: float = 0.15  # [m/s] the tool's cruise speed near a person
+    slow_radius_m: float = 0.08  # [m] slows down within this of a goal
+    tolerance_m: float = 0.01  # [m] a goal counts as reached within this
+    hover_m: float = 0.15  # [m] above the table over a pointed target
+    place_m: float = 0.06  # [m] above the table where an object is put down
+    handover_offset_m: float = 0.12  # [m] the tool this far in front of the hand
+    handover_timeout_s: float = 20.0  # [s] waiting for the person to take the object
+    follow_distance_m: float = 0.3  # [m] from the hand while following
+    nudge_m: float = 0.05  # [m] one voice step
+    release_s: float = 0.5  # [s] the gripper opening, before the tool moves away
+    workspace_min_m: tuple[float, float, float] = (0.15, -0.6, 0.05)  # [m] box of goals, in W
+    workspace_max_m: tuple[float, float, float] = (0.8, 0.6, 0.7)  # [m]
+    orientation_gain_1_s: float = 2.0  # [1/s]
+
+    def __post_init__(self) -> None:
+        positive = (self.speed_m_s, self.slow_radius_m, self.tolerance_m, self.nudge_m)
+        if min(positive) <= 0:
+            raise ValueError("contactless speed, slow radius, tolerance and nudge must be > 0")
+        if any(a >= b for a, b in zip(self.workspace_min_m, self.workspace_max_m, strict=True)):
+            raise ValueError("contactless workspace_min_m must be below workspace_max_m")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ContactlessCommand:
+    name: str  # one of COMMANDS
+    target_m: tuple[float, float, float] | None = None  # [m] point, place: on the table, in W
+    direction: str = ""  # nudge: one of DIRECTIONS
+
+    def __post_init__(self) -> None:
+        if self.name not in COMMANDS:
+            raise ValueError(f"contactless command {self.name!r}: valid: {', '.join(COMMANDS)}")
+        if self.name in ("point", "place") and self.target_m is None:
+            raise ValueError(f"a {self.name} command needs a target")
+        if self.name == "nudge" and self.direction not in DIRECTIONS:
+            raise ValueError(f"nudge direction {self.direction!r}: valid: {', '.join(DIRECTIONS)}")
+
+
+class State(enum.Enum):
+    IDLE = "idle"
+    GOING = "going"  # to a goal (point, nudge), then hovering there
+    PLACING = "placing"  # down to the table, let go, back up
+    HANDING_OVER = "handing over"  # to the hand
+    OFFERING = "offering"  # at the hand, waiting for the object to be taken
+    RELEASING = "releasing"  # letting go, before moving away
+    RETRACTING = "retracting"  # back to where the tool was on entry
+    FOLLOWING = "following"
+
+
+class Contactless:
+    """The contactless mode's behaviour; `command()` between updates steers it."""
+
+    name = "contactless"
+
+    def __init__(
+        self,
+        *,
+        config: ContactlessConfig | None = None,
+        posture: FloatArray | None = None,  # [rad] null-space posture
+    ) -> None:
+        self.config = config or ContactlessConfig()
+        self.posture = None if posture is None else np.array(posture, dtype=float)
+        self.state = State.IDLE
+        self.goal_m: FloatArray | None = None  # [m] where the tool is heading, in W
+        self.events: list[str] = []  # what happened since the caller last emptied it
+        self.holding = True  # the robot holds an object (to hand over or put down)
+        self._home = np.zeros(3)
+        self._since = 0.0
+        self._after_release = State.RETRACTING
+        self._place_stage = 0
+        self._arrived = False
+
+    @property
+    def awaiting_take(self) -> bool:
+        """Offering the object at the hand: a contact by that hand means it is taken."""
+        return self.state is State.OFFERING
+
+    def initialise(self, percepts: Percepts) -> None:
+        self._home = np.array(percepts.tool_pose[:3, 3])
+        self.state = State.IDLE
+        self.goal_m = None
+
+    def terminate(self) -> None:
+        self.state = State.IDLE
+        self.goal_m = None
+
+    def command(self, command: ContactlessCommand, percepts: Percepts) -> None:
+        """Take a new command (it replaces the one under way)."""
+        cfg = self.config
+        tool = np.asarray(percepts.tool_pose[:3, 3])
+        name = command.name
+        if name == "taken":
+            if self.state is State.OFFERING:
+                self._release(percepts.t, then=State.RETRACTING)
+            else:
+                self.events.append("taken: nothing offered, ignored")
+            return
+        if name == "idle":
+            self._go(State.IDLE, None, percepts.t)
+        elif name in ("point", "place"):
+            assert command.target_m is not None
+            target = np.array(command.target_m, dtype=float)
+            above = target + np.array([0.0, 0.0, cfg.hover_m])
+            self._place_stage = 0
+            self._go(State.GOING if name == "point" else State.PLACING, above, percepts.t)
+        elif name == "handover":
+            if percepts.person is None:
+                self.events.append("handover: nobody tracked, staying")
+                return
+            if not self.holding:
+                self.events.append("handover: holding nothing")
+            self._go(State.HANDING_OVER, self._handover_pose(percepts), percepts.t)
+        elif name == "follow":
+            if percepts.person is None:
+                self.events.append("follow: nobody tracked, staying")
+                return
+            self._go(State.FOLLOWING, self._follow_pose(percepts, tool), percepts.t)
+        elif name == "nudge":
+            base = self.goal_m if self.goal_m is not None else tool
+            step = cfg.nudge_m * self._direction(command, percepts)
+            self._go(State.GOING, base + step, percepts.t)
+
+    def update(self, percepts: Percepts) -> TaskCommand:
+        cfg = self.config
+        t = percepts.t
+        tool = np.asarray(percepts.tool_pose[:3, 3])
+        if self.state is State.HANDING_OVER and percepts.person is not None:
+            self.goal_m = self._clamp(self._handover_pose(percepts))
+        elif self.state is State.FOLLOWING and percepts.person is not None:
+            self.goal_m = self._clamp(self._follow_pose(percepts, tool))
+        reached = self.goal_m is not None and float(np.linalg.norm(self.goal_m - tool)) < (
+            cfg.tolerance_m
+        )
+        if self.state is State.HANDING_OVER and reached:
+            self.state, self._since = State.OFFERING, t
+            self.events.append("offering the object at the hand")
+        elif self.state is State.OFFERING and t - self._since > cfg.handover_timeout_s:
+            self.events.append("handover: not taken, retracting")
+            self._go(State.RETRACTING, self._home, t)
+        elif self.state is State.PLACING and reached:
+            self._place_step(t)
+        elif self.state is State.RELEASING and t - self._since >= cfg.release_s:
+            after = self._after_release
+            self._go(after, self._home if after is State.RETRACTING else self.goal_m, t)
+        elif self.state is State.RETRACTING and reached:
+            self.events.append("retracted")
+            self._go(State.IDLE, None, t)
+        elif self.state is State.GOING and reached and not self._arrived:
+            self._arrived = True
+            self.events.append("arrived: waiting")
+        if self.goal_m is None or self.state in (State.OFFERING, State.RELEASING):
+            linear = np.zeros(3)
+        else:
+            linear = approach_velocity(
+                self.goal_m - tool, speed_m_s=cfg.speed_m_s, slow_radius_m=cfg.slow_radius_m
+            )
+        angular = hold_orientation(
+            TOOL_DOWN, percepts.tool_pose[:3, :3], gain_1_s=cfg.orientation_gain_1_s
+        )
+        return TaskCommand(tool_twist=np.concatenate([linear, angular]), posture=self.posture)
+
+    # --- helpers -------------------------------------------------------------------------------
+
+    def _go(self, state: State, goal: FloatArray | None, t: float) -> None:
+        self.state, self._since, self._arrived = state, t, False
+        self.goal_m = None if goal is None else self._clamp(goal)
+        if self.goal_m is not None and goal is not None and np.any(self.goal_m != goal):
+            self.events.append("goal clamped into the workspace")
+        where = "" if self.goal_m is None else " to ({:.2f}, {:.2f}, {:.2f}) m".format(*self.goal_m)
+        self.events.append(f"{state.value}{where}")
+
+    def _release(self, t: float, *, then: State) -> None:
+        self.holding = False
+        self.state, self._since, self._after_release = State.RELEASING, t, then
+        self.events.append("released the object")
+
+    def _place_step(self, t: float) -> None:
+        assert self.goal_m is not None
+        cfg = self.config
+        if self._place_stage == 0:  # above the target: go down
+            self._place_stage = 1
+            down = self.goal_m.copy()
+            down[2] -= cfg.hover_m - cfg.place_m
+            self._go(State.PLACING, down, t)
+        elif self._place_stage == 1:  # down: let go, then back up over it
+            self._place_stage = 2
+            up = self.goal_m + np.array([0.0, 0.0, cfg.hover_m - cfg.place_m])
+            self._release(t, then=State.GOING)
+            self.goal_m = self._clamp(up)
+
+    def _handover_pose(self, percepts: Percepts) -> FloatArray:
+        assert percepts.person is not None
+        hand = percepts.person.hand_m
+        towards = -np.array([hand[0], hand[1], 0.0])  # to the robot's base, horizontally
+        norm = float(np.linalg.norm(towards))
+        unit = towards / norm if norm > 1e-6 else np.zeros(3)
+        pose: FloatArray = hand + self.config.handover_offset_m * unit
+        return pose
+
+    def _follow_pose(self, percepts: Percepts, tool: FloatArray) -> FloatArray:
+        assert percepts.person is not None
+        hand = percepts.person.hand_m
+        away = tool - hand
+        norm = float(np.linalg.norm(away))
+        if norm < 1e-6:
+            away, norm = -np.array([hand[0], hand[1], 0.0]), math.hypot(hand[0], hand[1])
+        pose: FloatArray = hand + self.config.follow_distance_m * away / max(norm, 1e-6)
+        return pose
+
+    def _direction(self, command: ContactlessCommand, percepts: Percepts) -> FloatArray:
+        left = percepts.person.left if percepts.person is not None else np.array([0.0, 1.0, 0.0])
+        return {
+            "left": left,
+            "right": -left,
+            "up": np.array([0.0, 0.0, 1.0]),
+            "down": np.array([0.0, 0.0, -1.0]),
+        }[command.direction]
+
+    def _clamp(self, goal: FloatArray) -> FloatArray:
+        cfg = self.config
+        clamped: FloatArray = np.clip(goal, cfg.workspace_min_m, cfg.workspace_max_m)
+        return clamped

@@ -1,0 +1,197 @@
+"""Contactless behaviours in closed loop through the safety filter on the real arm model: the tool
+goes where it is asked, at the safe speed, hands over at the hand, follows, nudges, clamps."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from behaviours.avoidance import SafetyFilter
+from behaviours.contactless import Contactless, ContactlessCommand, ContactlessConfig, State
+from behaviours.percepts import Percepts
+from perception.person import PersonPercept
+from perception.robot import JointState, RobotModel
+
+Q0 = np.radians([0.0, -30.0, 0.0, 80.0, 0.0, -70.0, 0.0])
+PERIOD_S = 0.002  # [s]
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel.default()
+
+
+def person(hand: tuple[float, float, float], t: float = 0.0) -> PersonPercept:
+    """Someone at x = 1.2 m facing the robot (their left is -y), the right hand at `hand`."""
+    return PersonPercept(
+        t=t, hip_m=np.array([1.2, 0.0, -0.2]), forward=np.array([-1.0, 0.0, 0.0]),
+        left=np.array([0.0, -1.0, 0.0]), hand_m=np.array(hand),
+        other_hand_m=np.array([1.2, 0.2, -0.1]), distance_m=1.2, facing_deg=0.0,
+    )  # fmt: skip
+
+
+class Loop:
+    """The behaviour, the safety filter and an arm that tracks its reference exactly."""
+
+    def __init__(self, robot: RobotModel, config: ContactlessConfig | None = None) -> None:
+        self.robot = robot
+        self.safety = SafetyFilter(robot=robot, q0=Q0, period_s=PERIOD_S)
+        self.behaviour = Contactless(config=config, posture=Q0)
+        self.t = 0.0
+        self.person: PersonPercept | None = None
+        self.behaviour.initialise(self.percepts())
+        self.path: list[np.ndarray] = []
+
+    def percepts(self) -> Percepts:
+        reference = self.safety.reference
+        return Percepts(
+            t=self.t,
+            joints=JointState(q=reference.q, dq=reference.dq, tau=np.zeros(7)),
+            reference=reference,
+            tool_pose=self.robot.tool_pose(reference.q),
+            person=self.person,
+        )
+
+    @property
+    def tool(self) -> np.ndarray:
+        return self.robot.tool_pose(self.safety.reference.q)[:3, 3]
+
+    def command(self, name: str, **kwargs: object) -> None:
+        self.behaviour.command(ContactlessCommand(name=name, **kwargs), self.percepts())  # type: ignore[arg-type]
+
+    def run(self, seconds: float) -> None:
+        for _ in range(round(seconds / PERIOD_S)):
+            self.safety.update(self.behaviour.update(self.percepts()), t=self.t)
+            self.t += PERIOD_S
+            self.path.append(self.tool.copy())
+
+    def max_speed(self) -> float:
+        path = np.array(self.path)
+        return float(np.max(np.linalg.norm(np.diff(path, axis=0), axis=1)) / PERIOD_S)
+
+
+def test_point_hovers_above_the_target_at_the_safe_speed(robot: RobotModel) -> None:
+    loop = Loop(robot)
+    loop.command("point", target_m=(0.55, 0.25, 0.0))
+    loop.run(4.0)
+    np.testing.assert_allclose(loop.tool, [0.55, 0.25, 0.15], atol=0.01)
+    assert loop.behaviour.state is State.GOING and "arrived: waiting" in loop.behaviour.events
+    assert loop.max_speed() <= 0.15 * 1.02
+
+
+def test_handover_offers_in_front_of_the_hand_and_retracts_once_taken(robot: RobotModel) -> None:
+    loop = Loop(robot)
+    home = loop.tool.copy()
+    hand = (0.75, -0.1, 0.3)
+    loop.person = person(hand)
+    loop.command("handover")
+    loop.run(4.0)
+    towards_base = -np.array([0.75, -0.1, 0.0]) / math.hypot(0.75, 0.1)
+    np.testing.assert_allclose(loop.tool, np.array(hand) + 0.12 * towards_base, atol=0.012)
+    assert loop.behaviour.awaiting_take and loop.behaviour.holding
+    loop.command("taken")
+    assert loop.behaviour.state is State.RELEASING and not loop.behaviour.holding
+    loop.run(0.4)
+    assert loop.behaviour.state is State.RELEASING  # the gripper opens before the tool moves
+    loop.run(4.0)
+    np.testing.assert_allclose(loop.tool, home, atol=0.012)
+    assert loop.behaviour.state is State.IDLE
+    events = loop.behaviour.events
+    assert events.index("offering the object at the hand") < events.index("released the object")
+    assert events.index("released the object") < events.index("retracted")
+    assert loop.max_speed() <= 0.15 * 1.02
+
+
+def test_the_handover_pose_follows_the_hand_until_offered(robot: RobotModel) -> None:
+    loop = Loop(robot)
+    loop.person = person((0.75, -0.1, 0.3))
+    loop.command("handover")
+    loop.run(1.0)
+    loop.person = person((0.7, 0.2, 0.35))  # the hand moved
+    loop.run(4.0)
+    hand = np.array([0.7, 0.2, 0.35])
+    expected = hand - 0.12 * np.array([0.7, 0.2, 0.0]) / math.hypot(0.7, 0.2)
+    np.testing.assert_allclose(loop.tool, expected, atol=0.012)
+
+
+def test_a_handover_not_taken_retracts_after_the_timeout(robot: RobotModel) -> None:
+    loop = Loop(robot, ContactlessConfig(handover_timeout_s=1.0))
+    loop.person = person((0.75, -0.1, 0.3))
+    loop.command("handover")
+    loop.run(6.0)
+    assert "handover: not taken, retracting" in loop.behaviour.events
+    assert loop.behaviour.holding  # it never let go
+
+
+def test_taken_without_an_offer_and_handover_without_a_person_are_ignored(
+    robot: RobotModel,
+) -> None:
+    loop = Loop(robot)
+    loop.command("taken")
+    loop.command("handover")
+    assert loop.behaviour.state is State.IDLE and loop.behaviour.holding
+    assert loop.behaviour.events == [
+        "taken: nothing offered, ignored",
+        "handover: nobody tracked, staying",
+    ]
+
+
+def test_follow_keeps_the_distance_from_the_hand(robot: RobotModel) -> None:
+    loop = Loop(robot)
+    loop.person = person((0.9, 0.0, 0.3))
+    loop.command("follow")
+    loop.run(4.0)
+    hand = np.array([0.9, 0.0, 0.3])
+    assert np.linalg.norm(loop.tool - hand) == pytest.approx(0.3, abs=0.012)
+    loop.person = person((0.9, 0.25, 0.3))
+    loop.run(4.0)
+    assert np.linalg.norm(loop.tool - np.array([0.9, 0.25, 0.3])) == pytest.approx(0.3, abs=0.012)
+
+
+@pytest.mark.parametrize(
+    "direction, tracked, step",
+    [("left", True, (0, -1, 0)), ("right", True, (0, 1, 0)), ("left", False, (0, 1, 0)),
+     ("up", True, (0, 0, 1)), ("down", False, (0, 0, -1))],
+)  # fmt: skip
+def test_a_nudge_moves_the_goal_one_step_in_the_persons_frame(
+    robot: RobotModel, direction: str, tracked: bool, step: tuple[int, int, int]
+) -> None:
+    loop = Loop(robot)
+    loop.command("point", target_m=(0.55, 0.0, 0.0))
+    loop.run(3.0)
+    before = loop.tool.copy()
+    loop.person = person((0.9, 0.0, 0.3)) if tracked else None
+    loop.command("nudge", direction=direction)
+    loop.run(2.0)
+    np.testing.assert_allclose(loop.tool - before, 0.05 * np.array(step), atol=0.005)
+
+
+def test_goals_are_clamped_into_the_workspace(robot: RobotModel) -> None:
+    loop = Loop(robot)
+    loop.command("point", target_m=(1.6, 0.0, 0.0))
+    assert loop.behaviour.goal_m is not None
+    np.testing.assert_allclose(loop.behaviour.goal_m, [0.8, 0.0, 0.15])
+    assert "goal clamped into the workspace" in loop.behaviour.events
+
+
+def test_place_goes_down_lets_go_and_comes_back_up(robot: RobotModel) -> None:
+    loop = Loop(robot)
+    loop.command("place", target_m=(0.5, -0.2, 0.0))
+    lowest = math.inf
+    for _ in range(40):
+        loop.run(0.2)
+        lowest = min(lowest, float(loop.tool[2]))
+    assert lowest == pytest.approx(0.06, abs=0.012)
+    assert not loop.behaviour.holding and "released the object" in loop.behaviour.events
+    np.testing.assert_allclose(loop.tool, [0.5, -0.2, 0.15], atol=0.012)
+
+
+def test_bad_commands_say_what_is_valid() -> None:
+    with pytest.raises(ValueError, match="valid: point, place"):
+        ContactlessCommand(name="dance")
+    with pytest.raises(ValueError, match="needs a target"):
+        ContactlessCommand(name="point")
+    with pytest.raises(ValueError, match="valid: left, right, up, down"):
+        ContactlessCommand(name="nudge", direction="forward")
