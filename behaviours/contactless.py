@@ -13,8 +13,9 @@ Commands (from collab/fusion.py, through the session):
   they face the robot; +y of W when nobody is tracked), up/down along z of W;
 - `idle`: stay.
 Every goal is clamped into the workspace box. The tool cruises at speed_m_s and slows within
-slow_radius_m of a goal (behaviours/approach.py); its orientation is held pointing down. The
-safety filter still runs on top: repulsion, joint bounds, jerk limits.
+slow_radius_m of a goal (behaviours/approach.py), turning to point down; without a goal (idle,
+offering, letting go) it holds still, null space included. The safety filter still runs on top:
+repulsion, joint bounds, jerk limits.
 """
 
 from __future__ import annotations
@@ -55,6 +56,8 @@ class ContactlessConfig:
         positive = (self.speed_m_s, self.slow_radius_m, self.tolerance_m, self.nudge_m)
         if min(positive) <= 0:
             raise ValueError("contactless speed, slow radius, tolerance and nudge must be > 0")
+        if len(self.workspace_min_m) != 3 or len(self.workspace_max_m) != 3:
+            raise ValueError("contactless workspace corners need x, y, z [m]")
         if any(a >= b for a, b in zip(self.workspace_min_m, self.workspace_max_m, strict=True)):
             raise ValueError("contactless workspace_min_m must be below workspace_max_m")
 
@@ -187,7 +190,7 @@ class Contactless:
             self._arrived = True
             self.events.append("arrived: waiting")
         if self.goal_m is None or self.state in (State.OFFERING, State.RELEASING):
-            linear = np.zeros(3)
+            return TaskCommand.hold()  # still: no posture motion in the null space either
         else:
             linear = approach_velocity(
                 self.goal_m - tool, speed_m_s=cfg.speed_m_s, slow_radius_m=cfg.slow_radius_m

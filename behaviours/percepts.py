@@ -26,3 +26,4 @@ class Percepts:
     depth: DepthPercept | None = None  # the latest depth-space percept (None before the first)
     contact: ContactPercept | None = None  # the contact estimator's view, when it runs
     person: PersonPercept | None = None  # the latest tracked person (None: nobody seen yet)
+    faults: tuple[str, ...] = ()  # sensors the watchdogs find faulty now

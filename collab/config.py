@@ -18,7 +18,9 @@ from pathlib import Path
 from typing import Any
 
 from behaviours.avoidance import AvoidanceConfig
+from behaviours.contactless import ContactlessConfig
 from collab.checks import require as _check
+from collab.fusion import FusionConfig
 from collab.sim.settings import (
     CameraConfig,
     ContactConfig,
@@ -150,7 +152,13 @@ class CollaborationConfig:
     hand_radius_m: float = 0.2  # [m] the hand counts as at a contact within this
     allowed_radius_m: float = 0.15  # [m] when contact is allowed, the hand's pixels within this
     human_lost_s: float = 1.0  # [s] untracked this long in collaboration: human_lost
+    gestures: bool = True  # recognise gestures (off: only voice and scripted events drive it)
     contact_calibration: str = ""  # thresholds file; "" the one shipped with the robot model
+    # collaboration starts only with a person this near the base, facing the robot this squarely,
+    # tracked this recently (the guard person_ready)
+    ready_distance_m: float = 1.8  # [m]
+    ready_facing_deg: float = 45.0  # [deg]
+    ready_age_s: float = 0.5  # [s]
 
     def __post_init__(self) -> None:
         _check(self.hand in ("left", "right"), "collaboration hand must be 'left' or 'right'")
@@ -158,6 +166,11 @@ class CollaborationConfig:
             self.hand_radius_m > 0 and self.allowed_radius_m >= 0, "collaboration radii >= 0 [m]"
         )
         _check(self.human_lost_s > 0, "collaboration human_lost_s must be > 0 [s]")
+        _check(
+            self.ready_distance_m > 0 and 0 < self.ready_facing_deg <= 180 and self.ready_age_s > 0,
+            "collaboration ready_distance_m > 0 [m], ready_facing_deg in (0, 180] [deg], "
+            "ready_age_s > 0 [s]",
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -176,6 +189,35 @@ class ScriptedContactConfig:
         _check(
             len(self.point_link_m) == 3 and len(self.force_world_n) == 3,
             "contact point and force need 3 numbers",
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScriptedFaultConfig:
+    """A sensor of the simulated cell failing for a while: `silent` delivers nothing."""
+
+    sensor: str  # depth | skeleton
+    at_s: float  # [s]
+    duration_s: float  # [s]
+    kind: str = "silent"
+
+    def __post_init__(self) -> None:
+        sensors, kinds = ("depth", "skeleton"), ("silent",)
+        _check(self.sensor in sensors, f"fault sensor {self.sensor!r}: valid: {', '.join(sensors)}")
+        _check(self.kind in kinds, f"fault kind {self.kind!r}: valid: {', '.join(kinds)}")
+        _check(self.at_s >= 0 and self.duration_s > 0, "fault at_s >= 0, duration_s > 0 [s]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class WatchdogConfig:
+    """How long a sensor stream may stay silent before it is a fault."""
+
+    depth_timeout_s: float = 0.25  # [s] the camera runs at 30 Hz: 7 frames missed
+    skeleton_timeout_s: float = 0.5  # [s] the tracker reports every frame, tracked or not
+
+    def __post_init__(self) -> None:
+        _check(
+            self.depth_timeout_s > 0 and self.skeleton_timeout_s > 0, "watchdog timeouts > 0 [s]"
         )
 
 
@@ -210,8 +252,12 @@ class SessionConfig:
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
     avoidance: AvoidanceConfig = field(default_factory=AvoidanceConfig)
     collaboration: CollaborationConfig = field(default_factory=CollaborationConfig)
+    contactless: ContactlessConfig = field(default_factory=ContactlessConfig)
+    fusion: FusionConfig = field(default_factory=FusionConfig)
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     events: tuple[ScriptedEvent, ...] = ()
     contacts: tuple[ScriptedContactConfig, ...] = ()
+    faults: tuple[ScriptedFaultConfig, ...] = ()
 
     def __post_init__(self) -> None:
         _check(

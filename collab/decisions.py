@@ -4,6 +4,9 @@
   (contactless or physical collaboration), it is on one of the tool links, and the collaborating
   hand is at it (within hand_radius_m of the contact point, or of the tool when the point is not
   known); any other contact is accidental. Both carry what the decision read.
+- An intentional contact while the contactless behaviour offers an object at the hand is not
+  the start of physical collaboration but the person taking the object: `taken`, a contactless
+  command.
 - In physical collaboration, hand guiding's `released` is contact_released.
 - In the reflex, the reflex's `done` is reflex_done.
 - In collaboration, a person untracked for human_lost_s is human_lost.
@@ -40,6 +43,8 @@ class Decisions:
         detected = contact is not None and contact.detected
         if detected and not self._was_detected:
             name, data = self.classify(mode, percepts, stack)
+            if name == "contact_intentional" and getattr(behaviour, "awaiting_take", False):
+                name = "taken"  # the hand took the object the robot offered
             out.append(Event(name=name, source="contact", t=t, data=data))
         self._was_detected = detected
         if mode is Mode.PHYSICAL and getattr(behaviour, "released", False):

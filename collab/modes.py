@@ -35,13 +35,51 @@ class GuardResult:
 Guard = Callable[[Percepts | None], GuardResult]
 
 
+@dataclass(frozen=True, kw_only=True)
+class GuardConfig:
+    """The thresholds the guards read (the session takes them from [collaboration])."""
+
+    ready_distance_m: float = 1.8  # [m] a person starting collaboration is this near the base
+    ready_facing_deg: float = 45.0  # [deg] and faces the robot this squarely
+    ready_age_s: float = 0.5  # [s] and was tracked this recently
+
+
 def sensors_ok(percepts: Percepts | None) -> GuardResult:
-    """Resume from a fault only with a fresh robot state."""
+    """Resume from a fault only with a fresh robot state and no sensor still faulty."""
     fresh = percepts is not None
-    return GuardResult(passed=fresh, read={"robot_state": fresh})
+    faults = list(percepts.faults) if percepts is not None else []
+    return GuardResult(passed=fresh and not faults, read={"robot_state": fresh, "faults": faults})
 
 
-GUARDS: dict[str, Guard] = {"sensors_ok": sensors_ok}
+def person_ready(percepts: Percepts | None, config: GuardConfig) -> GuardResult:
+    """Collaboration starts only with a person tracked, within reach, facing the robot."""
+    person = percepts.person if percepts is not None else None
+    if percepts is None or person is None:
+        return GuardResult(passed=False, read={"tracked": False})
+    age = percepts.t - person.t
+    read = {
+        "tracked": age <= config.ready_age_s,
+        "distance_m": round(person.distance_m, 2),
+        "facing_deg": round(person.facing_deg, 1),
+    }
+    passed = (
+        age <= config.ready_age_s
+        and person.distance_m <= config.ready_distance_m
+        and person.facing_deg <= config.ready_facing_deg
+    )
+    return GuardResult(passed=passed, read=read)
+
+
+def make_guards(config: GuardConfig | None = None) -> dict[str, Guard]:
+    """The guards by the names the table uses."""
+    config = config or GuardConfig()
+    return {
+        "sensors_ok": sensors_ok,
+        "person_ready": lambda percepts: person_ready(percepts, config),
+    }
+
+
+GUARD_NAMES = ("sensors_ok", "person_ready")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -49,7 +87,7 @@ class Transition:
     event: str
     sources: tuple[Mode, ...]
     dest: Mode
-    guard: str | None = None  # a key of GUARDS
+    guard: str | None = None  # one of GUARD_NAMES
 
 
 _ACTIVE = (Mode.COEXISTENCE, Mode.CONTACTLESS, Mode.PHYSICAL)
@@ -65,7 +103,12 @@ TRANSITIONS: tuple[Transition, ...] = (
     Transition(event="stop", sources=_ACTIVE, dest=Mode.STOPPED),
     Transition(event="resume", sources=(Mode.STOPPED,), dest=Mode.COEXISTENCE),
     Transition(event="resume", sources=(Mode.FAULT,), dest=Mode.COEXISTENCE, guard="sensors_ok"),
-    Transition(event="start_collaboration", sources=(Mode.COEXISTENCE,), dest=Mode.CONTACTLESS),
+    Transition(
+        event="start_collaboration",
+        sources=(Mode.COEXISTENCE,),
+        dest=Mode.CONTACTLESS,
+        guard="person_ready",
+    ),
     Transition(event="stop_collaboration", sources=_COLLABORATING, dest=Mode.COEXISTENCE),
     Transition(event="contact_intentional", sources=(Mode.CONTACTLESS,), dest=Mode.PHYSICAL),
     Transition(event="contact_released", sources=(Mode.PHYSICAL,), dest=Mode.CONTACTLESS),
@@ -102,8 +145,12 @@ class ModeChange:
 class ModeMachine:
     """`transitions.Machine(queued=True)` over the table; `fire()` returns the change it made."""
 
-    def __init__(self, *, initial: Mode = Mode.COEXISTENCE) -> None:
+    def __init__(
+        self, *, initial: Mode = Mode.COEXISTENCE, guards: GuardConfig | None = None
+    ) -> None:
         self.state: Mode = initial
+        self._guards = make_guards(guards)
+        self.refused: list[tuple[Event, Mapping[str, Any]]] = []  # events a guard turned down
         self._changes: list[ModeChange] = []
         self._guard_read: dict[str, Any] = {}
         self._machine = Machine(
@@ -129,7 +176,7 @@ class ModeMachine:
             "dest": transition.dest,
         }
         if transition.guard is not None:
-            guard = GUARDS[transition.guard]
+            guard = self._guards[transition.guard]
 
             def condition(event: EventData, guard: Guard = guard) -> bool:
                 result = guard(event.kwargs.get("percepts"))
@@ -161,7 +208,11 @@ class ModeMachine:
         before = len(self._changes)
         self._guard_read = {}
         self.trigger(event.name, event=event, percepts=percepts)  # type: ignore[attr-defined]
-        return self._changes[-1] if len(self._changes) > before else None
+        if len(self._changes) > before:
+            return self._changes[-1]
+        if self._guard_read:  # a row for this mode existed and its guard said no
+            self.refused.append((event, dict(self._guard_read)))
+        return None
 
     @property
     def changes(self) -> tuple[ModeChange, ...]:

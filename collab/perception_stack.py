@@ -1,7 +1,8 @@
 """The perception the session runs on each observation: depth space, skeleton, contact.
 
 Per tick: the contact estimator on the joint state (every tick: it is a 1 kHz observer); on
-depth frames the depth-space pipeline; on skeletons the person in the world frame. While contact
+depth frames the depth-space pipeline; on skeletons the person in the world frame and the
+gesture recognizer (fed every tracker frame, tracked or not, in W). While contact
 with the collaborating hand is allowed (the session says when), that hand's pixels are not
 obstacles, and a detected contact is located on its link from the depth image where it can be.
 """
@@ -18,6 +19,8 @@ from perception.contact import ContactEstimator, ContactLocation, ContactPercept
 from perception.contact_from_depth import DepthContactLocator
 from perception.depth_perception import DepthPercept, DepthPerception, DepthPerceptionConfig
 from perception.depth_space import DepthSpaceParams
+from perception.gestures import GestureEvent, GestureRecognizer
+from perception.person import PersonPercept, person_of
 from perception.robot import RobotModel
 from perception.selffilter import RobotSelfFilter
 from perception.skeleton import Joint, Skeleton
@@ -59,8 +62,14 @@ class PerceptionStack:
         collaboration: CollaborationConfig | None = None,
         background: BackgroundModel | None = None,
         contact: ContactEstimator | None = None,
+        camera: Camera | None = None,  # places camera-frame skeletons in W before a depth frame
+        recognizer: GestureRecognizer | None = None,
     ) -> None:
         self.robot = robot
+        self.camera = camera
+        self.recognizer = recognizer
+        self.person: PersonPercept | None = None  # the latest tracked person
+        self.gestures: list[GestureEvent] = []  # the gestures recognised at this tick
         self.config = config
         self.collaboration = collaboration or CollaborationConfig()
         self.background = background
@@ -94,6 +103,7 @@ class PerceptionStack:
         return np.asarray([hand + f * (elbow - hand) for f in np.linspace(0.0, 1.0, 5)])
 
     def update(self, observation: Observation, *, allow_hand: bool = False) -> None:
+        self.gestures = []
         if observation.skeleton is not None:
             self._skeleton(observation.skeleton, observation.depth)
         if self.estimator is not None:
@@ -121,17 +131,19 @@ class PerceptionStack:
             self._location = self._locator.locate(frame, observation.joints.q, self.contact.link)
 
     def _skeleton(self, skeleton: Skeleton, frame: DepthFrame | None) -> None:
-        if not skeleton.tracked:
-            return
-        camera = (
-            frame.camera if frame is not None else (self._frame.camera if self._frame else None)
-        )
+        latest = frame or self._frame
+        camera = latest.camera if latest is not None else self.camera
         if skeleton.frame == "camera":
             if camera is None:
                 return
             skeleton = skeleton.transformed(camera.T_world_camera, "world")
+        if self.recognizer is not None:
+            self.gestures = self.recognizer.update(skeleton)
+        if not skeleton.tracked:
+            return
         self.skeleton = skeleton
         self.skeleton_t = skeleton.t
+        self.person = person_of(skeleton, hand=self.collaboration.hand)
 
     def _start(self, frame: DepthFrame, q: FloatArray) -> bool:
         if self.background is None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -18,6 +18,8 @@ from behaviours.avoidance import SafetyFilter
 from behaviours.behaviour import Behaviour, Hold
 from behaviours.coexistence import Coexistence
 from behaviours.command import JointReference, TaskCommand
+from behaviours.contactless import COMMANDS as CONTACTLESS_COMMANDS
+from behaviours.contactless import Contactless, ContactlessCommand
 from behaviours.percepts import Percepts
 from behaviours.physical import HandGuiding
 from behaviours.pick_and_place import PickAndPlace, Waypoint
@@ -25,22 +27,28 @@ from behaviours.reflex import Reflex
 from collab.config import SessionConfig
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
-from collab.modes import Event, Mode, ModeChange, ModeMachine
+from collab.fusion import Command, Fusion
+from collab.modes import Event, GuardConfig, Mode, ModeChange, ModeMachine
 from collab.perception_stack import PerceptionStack
 from collab.sim.cell import SimulatedCell, build_cell
 from collab.sim.contacts import ScriptedContact, ScriptedContacts
 from collab.sim.scene import static_scene
-from collab.sim.truth import GroundTruth
+from collab.sim.truth import ContactTruth, GroundTruth
 from collab.sources import Observation, Sink, Source
+from collab.watchdogs import Change, StreamWatchdog
 from perception.background import BackgroundModel
 from perception.contact import ContactEstimator
 from perception.depth_perception import DepthPercept
 from perception.errors import CollabError
+from perception.gestures import GestureEvent, GestureRecognizer
 from perception.models import MODELS_DIR
 from perception.render import render_depth
 from perception.robot import RobotModel
 
 FloatArray = np.ndarray
+
+#: Fused commands that are mode events; the others are contactless commands.
+MODE_COMMANDS = ("start_collaboration", "stop_collaboration", "stop", "resume")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,7 +73,9 @@ class Logger(Protocol):
 
     def log_change(self, change: ModeChange, tick: int) -> None: ...
 
-    def log_text(self, t: float, tick: int, text: str) -> None: ...
+    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None: ...
+
+    def log_gesture(self, tick: int, event: GestureEvent) -> None: ...
 
     def close(self) -> None: ...
 
@@ -82,7 +92,10 @@ class NullLogger:
     def log_change(self, change: ModeChange, tick: int) -> None:
         pass
 
-    def log_text(self, t: float, tick: int, text: str) -> None:
+    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
+        pass
+
+    def log_gesture(self, tick: int, event: GestureEvent) -> None:
         pass
 
     def close(self) -> None:
@@ -105,8 +118,14 @@ class Summary:
     end_stop_hits: int = 0
     depth_frames: int = 0
     min_true_distance_m: float | None = None  # robot to person, over the run (None: no person)
-    collisions: int | None = None  # ticks with any robot-person contact
-    contact_time_s: float | None = None
+    collisions: int | None = None  # ticks of robot-person contact that was not intended
+    contact_time_s: float | None = None  # [s] of such contact
+    intended_contact_s: float | None = None  # [s] the collaborating hand on the tool, collaborating
+    scripted_contact_s: float = 0.0  # [s] scripted pushes (collab/sim/contacts.py)
+    gestures: int = 0
+    commands: list[dict[str, Any]] = field(default_factory=list)  # fused: t, name, inputs
+    refused: list[dict[str, Any]] = field(default_factory=list)  # events a guard turned down
+    faults: list[dict[str, Any]] = field(default_factory=list)  # watchdog changes
 
     def to_json_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -130,6 +149,8 @@ class Session:
         task: PickAndPlace,
         logger: Logger,
         perception: PerceptionStack,
+        fusion: Fusion | None = None,
+        watchdogs: Sequence[StreamWatchdog] = (),
         cell: SimulatedCell | None = None,
         scripted_contacts: ScriptedContacts | None = None,
     ) -> None:
@@ -145,80 +166,40 @@ class Session:
         self.task = task
         self.logger = logger
         self.perception = perception
+        self.fusion = fusion or Fusion(config.fusion)
+        self.watchdogs = tuple(watchdogs)
         self.cell = cell
-        self.machine = ModeMachine()
-        self.decisions = Decisions(collaboration=config.collaboration)
+        collaboration = config.collaboration
+        self.machine = ModeMachine(
+            guards=GuardConfig(
+                ready_distance_m=collaboration.ready_distance_m,
+                ready_facing_deg=collaboration.ready_facing_deg,
+                ready_age_s=collaboration.ready_age_s,
+            )
+        )
+        self.decisions = Decisions(collaboration=collaboration)
         self.scripted_contacts = scripted_contacts
         self._pending_events = sorted(config.events, key=lambda e: e.t_s)
+        self._behaviour: Behaviour = behaviours[self.machine.mode]
+        self._modes: list[dict[str, Any]] = []
+        self._commands: list[dict[str, Any]] = []
+        self._refused: list[dict[str, Any]] = []
+        self._faults: list[dict[str, Any]] = []
+        self._gestures = 0
+        self._contact_ticks = {"unintended": 0, "intended": 0, "scripted": 0}
 
     def run(self, progress: ProgressCallback | None = None) -> Summary:
         config = self.config
         period = config.period_s
         n_ticks = round(config.duration_s / period)
         progress_every = max(1, n_ticks // 200)
-        modes: list[dict[str, Any]] = [
-            {"mode": self.machine.mode.value, "t": 0.0, "cause": "start"}
-        ]
+        self._modes = [{"mode": self.machine.mode.value, "t": 0.0, "cause": "start"}]
         self.logger.begin(self)
-        behaviour = self.behaviours[self.machine.mode]
-        initialised = False
         wall_start = time.perf_counter()
         ticks_done = 0
         try:
             for tick in range(n_ticks):
-                t = tick * period
-                observation = self.source.read(tick, t)
-                previous_depth = self.perception.depth
-                mode = self.machine.mode
-                self.perception.update(observation, allow_hand=mode in COLLABORATING)
-                reference = self.safety.reference
-                percepts = Percepts(
-                    t=t,
-                    joints=observation.joints,
-                    reference=reference,
-                    tool_pose=self.robot.tool_pose(reference.q),
-                    depth=self.perception.depth,
-                    contact=self.perception.contact,
-                )
-                if not initialised:
-                    behaviour.initialise(percepts)
-                    initialised = True
-                events = self._due_events(t) + self.decisions.events(
-                    mode, percepts, self.perception, behaviour
-                )
-                for event in events:
-                    change = self.machine.fire(event, percepts)
-                    if change is not None:
-                        modes.append(
-                            {"mode": change.mode.value, "t": change.t, "cause": change.cause}
-                        )
-                        self.logger.log_change(change, tick)
-                        behaviour.terminate()
-                        behaviour = self.behaviours[change.mode]
-                        behaviour.initialise(percepts)
-                command = behaviour.update(percepts)
-                for text in self.task.events:
-                    self.logger.log_text(t, tick, f"task: {text}")
-                self.task.events.clear()
-                new_reference = self.safety.update(command, depth=percepts.depth, t=t)
-                if self.scripted_contacts is not None and self.cell is not None:
-                    self.scripted_contacts.apply(self.cell, t)
-                self.sink.command(new_reference)
-                self.logger.log_tick(
-                    TickRecord(
-                        tick=tick,
-                        t=t,
-                        observation=observation,
-                        reference=new_reference,
-                        target_velocity=self.safety.last_target_velocity,
-                        command=command,
-                        mode=self.machine.mode,
-                        truth=self.cell.truth if self.cell else None,
-                        depth=self.perception.depth
-                        if self.perception.depth is not previous_depth
-                        else None,
-                    )
-                )
+                self._tick(tick, tick * period)
                 ticks_done = tick + 1
                 if progress is not None and tick % progress_every == 0:
                     progress(tick / n_ticks)
@@ -227,9 +208,186 @@ class Session:
         wall = time.perf_counter() - wall_start
         if progress is not None:
             progress(1.0)
+        return self._summary(ticks_done, wall)
+
+    # --- one tick ------------------------------------------------------------------------------
+
+    def _tick(self, tick: int, t: float) -> None:
+        observation = self.source.read(tick, t)
+        previous_depth = self.perception.depth
+        mode = self.machine.mode
+        self.perception.update(observation, allow_hand=mode in COLLABORATING)
+        events = self._watch(observation, tick, t)
+        reference = self.safety.reference
+        percepts = Percepts(
+            t=t,
+            joints=observation.joints,
+            reference=reference,
+            tool_pose=self.robot.tool_pose(reference.q),
+            depth=self.perception.depth,
+            contact=self.perception.contact,
+            person=self.perception.person,
+            faults=tuple(w.sensor for w in self.watchdogs if w.faulty),
+        )
+        if tick == 0:
+            self._behaviour.initialise(percepts)
+        for gesture in self.perception.gestures:
+            self._gestures += 1
+            self.logger.log_gesture(tick, gesture)
+            self.fusion.gesture(gesture)
+        commands = self.fusion.update(t)
+        self._notes(self.fusion.notes, tick, t)
+        events += self._due_events(t)
+        events += self.decisions.events(mode, percepts, self.perception, self._behaviour)
+        behaviour_commands: list[Command] = []
+        for command in commands:
+            self._commands.append(
+                {"t": round(command.t, 3), "name": command.name, "inputs": list(command.inputs)}
+            )
+            if command.name in MODE_COMMANDS:
+                inputs = "; ".join(command.inputs)
+                events.append(
+                    Event(name=command.name, source=command.sources, t=t, data={"inputs": inputs})
+                )
+            else:
+                behaviour_commands.append(command)
+        for event in events:
+            if event.name == "taken":
+                self._contactless(ContactlessCommand(name="taken"), percepts, tick, event.source)
+            else:
+                self._fire(event, percepts, tick)
+        for command in behaviour_commands:
+            self._contactless(self._contactless_command(command), percepts, tick, command.sources)
+        task_command = self._behaviour.update(percepts)
+        self._notes(self.task.events, tick, t, prefix="task: ")
+        contactless = self.behaviours[Mode.CONTACTLESS]
+        if isinstance(contactless, Contactless):
+            self._notes(contactless.events, tick, t, prefix="contactless: ")
+        new_reference = self.safety.update(task_command, depth=percepts.depth, t=t)
+        if self.scripted_contacts is not None and self.cell is not None:
+            self.scripted_contacts.apply(self.cell, t)
+        self.sink.command(new_reference)
+        if self.cell is not None:
+            self._count_contacts(self.cell.truth.contacts)
+        self.logger.log_tick(
+            TickRecord(
+                tick=tick,
+                t=t,
+                observation=observation,
+                reference=new_reference,
+                target_velocity=self.safety.last_target_velocity,
+                command=task_command,
+                mode=self.machine.mode,
+                truth=self.cell.truth if self.cell else None,
+                depth=self.perception.depth
+                if self.perception.depth is not previous_depth
+                else None,
+            )
+        )
+
+    def _fire(self, event: Event, percepts: Percepts, tick: int) -> None:
+        refused = len(self.machine.refused)
+        change = self.machine.fire(event, percepts)
+        if change is not None:
+            self._modes.append(
+                {
+                    "mode": change.mode.value,
+                    "t": round(change.t, 3),
+                    "cause": change.cause,
+                    "read": {k: _plain(v) for k, v in change.guard_read.items()},
+                }
+            )
+            self.logger.log_change(change, tick)
+            self._behaviour.terminate()
+            self._behaviour = self.behaviours[change.mode]
+            self._behaviour.initialise(percepts)
+        elif len(self.machine.refused) > refused:
+            _, read = self.machine.refused[-1]
+            plain = {k: _plain(v) for k, v in read.items()}
+            self._refused.append({"t": round(event.t, 3), "event": event.name, "read": plain})
+            text = ", ".join(f"{k}={v}" for k, v in plain.items())
+            self.logger.log_text(
+                event.t, tick, f"refused {event.name} ({event.source}): [{text}]", "WARN"
+            )
+
+    def _contactless(
+        self, command: ContactlessCommand, percepts: Percepts, tick: int, source: str
+    ) -> None:
+        behaviour = self._behaviour
+        if self.machine.mode is Mode.CONTACTLESS and isinstance(behaviour, Contactless):
+            behaviour.command(command, percepts)
+            return
+        self.logger.log_text(
+            percepts.t,
+            tick,
+            f"command {command.name} ({source}) ignored: only in contactless collaboration "
+            f"(mode {self.machine.mode.value})",
+        )
+
+    @staticmethod
+    def _contactless_command(command: Command) -> ContactlessCommand:
+        assert command.name in CONTACTLESS_COMMANDS
+        target = command.data.get("target_m")
+        return ContactlessCommand(
+            name=command.name,
+            target_m=None if target is None else (target[0], target[1], target[2]),
+            direction=str(command.data.get("direction", "")),
+        )
+
+    def _watch(self, observation: Observation, tick: int, t: float) -> list[Event]:
+        events = []
+        for watchdog in self.watchdogs:
+            if (watchdog.sensor == "depth" and observation.depth is not None) or (
+                watchdog.sensor == "skeleton" and observation.skeleton is not None
+            ):
+                watchdog.delivered(t)
+            change = watchdog.check(t)
+            if change is None:
+                continue
+            self._faults.append(
+                {"t": round(t, 3), "sensor": change.sensor, "change": change.change.value,
+                 "cause": change.cause}
+            )  # fmt: skip
+            if change.change is Change.FAULT:
+                self.logger.log_text(t, tick, f"fault: {change.cause}", "ERROR")
+                events.append(
+                    Event(name="sensor_fault", source="watchdog", t=t, data={"cause": change.cause})
+                )
+            else:
+                self.logger.log_text(t, tick, f"sensor ok: {change.cause}", "INFO")
+        return events
+
+    def _notes(self, notes: list[str], tick: int, t: float, prefix: str = "") -> None:
+        for text in notes:
+            self.logger.log_text(t, tick, prefix + text, "DEBUG" if prefix == "task: " else "INFO")
+        notes.clear()
+
+    def _count_contacts(self, contacts: Sequence[ContactTruth]) -> None:
+        if not contacts:
+            return
+        collaboration = self.config.collaboration
+        hand = (f"{collaboration.hand}_hand", f"{collaboration.hand}_forearm")
+        collaborating = self.machine.mode in COLLABORATING
+        kinds = set()
+        for contact in contacts:
+            if not contact.part:
+                kinds.add("scripted")
+            elif (
+                collaborating and contact.part in hand and contact.link in collaboration.tool_links
+            ):
+                kinds.add("intended")
+            else:
+                kinds.add("unintended")
+        for kind in kinds:
+            self._contact_ticks[kind] += 1
+
+    def _summary(self, ticks_done: int, wall: float) -> Summary:
+        config = self.config
+        period = config.period_s
         sim_time = ticks_done * period
         truth = self.cell.truth if self.cell else None
         has_person = self.cell is not None and self.cell.person is not None
+        counts = self._contact_ticks
         return Summary(
             scenario=config.name,
             seed=config.seed,
@@ -237,7 +395,7 @@ class Session:
             wall_time_s=wall,
             real_time_factor=sim_time / wall if wall > 0 else math.inf,
             ticks=ticks_done,
-            modes=modes,
+            modes=self._modes,
             task_cycles=self.task.cycles,
             task_progress=self.task.progress,
             max_tracking_error_rad=self.cell.max_tracking_error_rad if self.cell else 0.0,
@@ -249,8 +407,14 @@ class Session:
                 if truth and has_person and math.isfinite(truth.min_distance_m)
                 else None
             ),
-            collisions=truth.collision_ticks if truth and has_person else None,
-            contact_time_s=truth.collision_ticks * period if truth and has_person else None,
+            collisions=counts["unintended"] if has_person else None,
+            contact_time_s=counts["unintended"] * period if has_person else None,
+            intended_contact_s=counts["intended"] * period if has_person else None,
+            scripted_contact_s=counts["scripted"] * period,
+            gestures=self._gestures,
+            commands=self._commands,
+            refused=self._refused,
+            faults=self._faults,
         )
 
     def _due_events(self, t: float) -> list[Event]:
@@ -259,6 +423,17 @@ class Session:
             scripted = self._pending_events.pop(0)
             due.append(Event(name=scripted.event, source=scripted.source, t=t))
         return due
+
+
+def _plain(value: Any) -> Any:
+    """A guard's reading as JSON can hold it."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple):
+        return list(value)
+    return value
 
 
 def load_robot(model: str) -> RobotModel:
@@ -309,7 +484,9 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
             tool_radius_m=robot.control_points[-1].radius_m,
             wait_for_blocked_goal=config.avoidance.method != "none",
         ),
-        Mode.CONTACTLESS: Hold("contactless"),
+        Mode.CONTACTLESS: Contactless(
+            config=config.contactless, posture=np.radians(np.array(posture_deg))
+        ),
         Mode.PHYSICAL: HandGuiding(posture=np.radians(np.array(posture_deg))),
         Mode.REFLEX: Reflex(robot=robot),
         Mode.STOPPED: Hold("stopped"),
@@ -337,7 +514,18 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
     perception = PerceptionStack(
         robot=robot, config=config.perception, collaboration=config.collaboration,
         background=background, contact=estimator,
+        camera=cell.camera.camera if cell.camera is not None else None,
+        recognizer=(
+            GestureRecognizer()
+            if cell.tracker is not None and config.collaboration.gestures
+            else None
+        ),
     )  # fmt: skip
+    watchdogs = []
+    if cell.camera is not None:
+        watchdogs.append(StreamWatchdog("depth", timeout_s=config.watchdog.depth_timeout_s))
+    if cell.tracker is not None:
+        watchdogs.append(StreamWatchdog("skeleton", timeout_s=config.watchdog.skeleton_timeout_s))
     scripted = None
     if config.contacts:
         scripted = ScriptedContacts(
@@ -365,6 +553,7 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
         task=task,
         logger=logger or NullLogger(),
         perception=perception,
+        watchdogs=watchdogs,
         cell=cell,
         scripted_contacts=scripted,
     )

@@ -299,9 +299,13 @@ class RerunLogger:
         text = f"mode {change.previous.value} -> {change.mode.value}: {change.cause}"
         self.rec.log("events", rr.TextLog(text + (f" [{read}]" if read else ""), level="INFO"))
 
-    def log_text(self, t: float, tick: int, text: str) -> None:
+    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
         self._at(tick, t)
-        self.rec.log("events", rr.TextLog(text, level="DEBUG"))
+        self.rec.log("events", rr.TextLog(text, level=level))
+
+    def log_gesture(self, tick: int, event: GestureEvent) -> None:
+        self._at(tick, event.t)
+        log_gesture_event(self.rec, event)
 
     def close(self) -> None:
         if self._closed:

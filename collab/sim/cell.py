@@ -81,6 +81,16 @@ class SimulatedCell:
         self._t = 0.0  # [s] of the last observation: the step `command` makes starts there
         self._steps = 0
         self._body_every = max(1, round(self.body_period_s / self.period_s))
+        self._silent = {
+            sensor: tuple(
+                (f.at_s, f.at_s + f.duration_s) for f in config.faults if f.sensor == sensor
+            )
+            for sensor in ("depth", "skeleton")
+        }
+
+    def silent(self, sensor: str, t: float) -> bool:
+        """Whether a scripted fault keeps the sensor from delivering at t [s]."""
+        return any(t0 <= t < t1 for t0, t1 in self._silent[sensor])
 
     # --- the person, sampled at the body rate and interpolated --------------------------------
 
@@ -122,10 +132,13 @@ class SimulatedCell:
         skeleton: Skeleton | None = None
         if self.camera is not None and t >= self._next_frame_t - 1e-9:
             self._next_frame_t += self.camera_period_s
-            depth = self.camera.capture(t, self.moving_primitives(person))
-            self.truth.depth_frames += 1
-        if self.tracker is not None and t >= self._next_skeleton_t - 1e-9:
+            if not self.silent("depth", t):
+                depth = self.camera.capture(t, self.moving_primitives(person))
+                self.truth.depth_frames += 1
+        skeleton_due = self.tracker is not None and t >= self._next_skeleton_t - 1e-9
+        if skeleton_due:
             self._next_skeleton_t += self.tracker_period_s
+        if self.tracker is not None and skeleton_due and not self.silent("skeleton", t):
             ideal, labels = (self.camera.ideal, self.camera.labels) if self.camera else (None, None)
             skeleton = self.tracker.observe(t, None if person is None else person[0], ideal, labels)
         return Observation(t=t, tick=tick, joints=joints, depth=depth, skeleton=skeleton)

@@ -9,19 +9,44 @@ import pytest
 
 from behaviours.command import JointReference
 from behaviours.percepts import Percepts
-from collab.modes import EVENTS, TRANSITIONS, Event, Mode, ModeMachine, Transition, mermaid_diagram
+from collab.modes import (
+    EVENTS,
+    TRANSITIONS,
+    Event,
+    GuardConfig,
+    Mode,
+    ModeMachine,
+    Transition,
+    mermaid_diagram,
+)
+from perception.person import PersonPercept
 from perception.robot import JointState
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
-def percepts() -> Percepts:
+def ready_person(
+    *, distance_m: float = 1.2, facing_deg: float = 10.0, t: float = 1.0
+) -> PersonPercept:
+    return PersonPercept(
+        t=t, hip_m=np.array([distance_m, 0.0, -0.2]), forward=np.array([-1.0, 0.0, 0.0]),
+        left=np.array([0.0, -1.0, 0.0]), hand_m=np.array([0.8, -0.1, 0.3]),
+        other_hand_m=np.array([1.2, 0.2, -0.1]), distance_m=distance_m, facing_deg=facing_deg,
+    )  # fmt: skip
+
+
+def percepts(
+    person: PersonPercept | None = None, faults: tuple[str, ...] = (), t: float = 1.0
+) -> Percepts:
+    """What the guards read: by default a person ready to collaborate and no faults."""
     zeros = np.zeros(7)
     return Percepts(
-        t=1.0,
+        t=t,
         joints=JointState(q=zeros, dq=zeros, tau=zeros),
         reference=JointReference(q=zeros, dq=zeros, ddq=zeros),
         tool_pose=np.eye(4),
+        person=person or ready_person(),
+        faults=faults,
     )
 
 
@@ -65,11 +90,37 @@ def test_stopped_and_fault_are_left_only_by_resume() -> None:
         assert leaving == {"resume"}
 
 
-def test_resume_from_a_fault_needs_a_robot_state() -> None:
+def test_resume_from_a_fault_needs_a_robot_state_and_no_faulty_sensor() -> None:
     machine = ModeMachine(initial=Mode.FAULT)
     assert machine.fire(Event(name="resume", source="voice", t=0.0), None) is None
+    still = percepts(faults=("depth",))
+    assert machine.fire(Event(name="resume", source="voice", t=0.2), still) is None
+    assert machine.refused[-1][1] == {"robot_state": True, "faults": ["depth"]}
     change = machine.fire(Event(name="resume", source="voice", t=0.5), percepts())
-    assert change is not None and change.guard_read == {"robot_state": True}
+    assert change is not None and change.guard_read == {"robot_state": True, "faults": []}
+
+
+@pytest.mark.parametrize(
+    "person, why",
+    [
+        (None, "nobody tracked"),
+        (ready_person(distance_m=2.5), "too far"),
+        (ready_person(facing_deg=80.0), "turned away"),
+        (ready_person(t=0.2), "not seen for 0.8 s"),
+    ],
+)
+def test_collaboration_starts_only_with_a_person_ready(
+    person: PersonPercept | None, why: str
+) -> None:
+    machine = ModeMachine(guards=GuardConfig(ready_distance_m=1.8, ready_facing_deg=45.0))
+    looked = Percepts(**{**percepts().__dict__, "person": person})
+    assert (
+        machine.fire(Event(name="start_collaboration", source="gesture", t=1.0), looked) is None
+    ), why
+    assert machine.mode is Mode.COEXISTENCE and machine.refused
+    change = machine.fire(Event(name="start_collaboration", source="gesture", t=1.0), percepts())
+    assert change is not None and change.mode is Mode.CONTACTLESS
+    assert change.guard_read == {"tracked": True, "distance_m": 1.2, "facing_deg": 10.0}
 
 
 def test_an_unknown_event_is_an_error_listing_the_events() -> None:

@@ -48,7 +48,7 @@ def test_the_tool_reaches_every_waypoint() -> None:
     reached: list[str] = []
 
     class Texts(NullLogger):
-        def log_text(self, t: float, tick: int, text: str) -> None:
+        def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
             reached.append(text)
 
     session.logger = Texts()
