@@ -18,7 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = ()
 
 #: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
 #: `run(args) -> int`. Heavy imports belong inside `run`, so that `--help` stays quick.
-EVAL_MODULES: tuple[str, ...] = ()
+EVAL_MODULES: tuple[str, ...] = ("collab.evals.speech",)
 
 
 def _positive_float(text: str) -> float:

@@ -235,3 +235,52 @@ class RerunLogger:
             ),
             collapse_panels=True,
         )
+
+
+# --- speech ---------------------------------------------------------------------------------------
+# Voice events as TextLog lines and the audio level as a plot, for the session to call (not wired
+# in yet). Times are the stream's `t` [s] on the `time` timeline, plus `tick` where given.
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from speech.audio import AudioChunk
+    from speech.recognizers import VoiceEvent
+
+SPEECH_EVENTS = "events"
+AUDIO_LEVEL = "plots/audio/level_db"
+
+
+def voice_event_text(event: VoiceEvent) -> str:
+    """One line per utterance: what was heard, the intent or the rejection, the confidence."""
+    heard = repr(event.text) if event.text else "nothing matched"
+    verdict = f"-> {event.intent}" if event.intent is not None else "rejected"
+    return (
+        f"voice: {heard} {verdict} (confidence {event.confidence:.2f}, "
+        f"speech {event.t_start:.2f}-{event.t_end:.2f} s)"
+    )
+
+
+def log_voice_event(rec: rr.RecordingStream, event: VoiceEvent, *, tick: int | None = None) -> None:
+    """Log an utterance at the time of its decision (INFO if accepted, DEBUG if rejected)."""
+    if tick is not None:
+        rec.set_time("tick", sequence=tick)
+    rec.set_time("time", duration=event.t_event)
+    level = "INFO" if event.intent is not None else "DEBUG"
+    rec.log(SPEECH_EVENTS, rr.TextLog(voice_event_text(event), level=level))
+
+
+def log_audio_levels(
+    rec: rr.RecordingStream, chunks: Sequence[AudioChunk], *, ticks: Sequence[int] | None = None
+) -> None:
+    """Log the RMS level [dBFS] of each chunk as one plot, sent as columns."""
+    from speech.endpointer import level_db
+
+    if not chunks:
+        return
+    rec.log(AUDIO_LEVEL, rr.SeriesLines(names=["audio level [dBFS]"]), static=True)
+    indexes = [rr.TimeColumn("time", duration=np.array([c.t for c in chunks]))]
+    if ticks is not None:
+        indexes.append(rr.TimeColumn("tick", sequence=np.asarray(ticks, dtype=np.int64)))
+    levels = np.array([level_db(c) for c in chunks])
+    rec.send_columns(AUDIO_LEVEL, indexes=indexes, columns=rr.Scalars.columns(scalars=levels))

@@ -1,0 +1,83 @@
+"""Garbage words: what else a person may say, as competitors of the commands in a grammar.
+
+A grammar that holds only the commands maps any speech to its nearest command. Rejection here
+adds, as alternatives of the whole utterance, (1) the most frequent English words and (2) the
+words that sound nearly like a command (one phone substituted, inserted or deleted: "stock" and
+"step" for "stop", "know" for "no"), ranked by the unigram probability of the generic English
+language model. An out-of-vocabulary word then has a better match than the nearest command.
+Homophones of command words ("write" for "right") are left out: no acoustics can tell them.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+from speech.vocabulary import Vocabulary
+
+_WORD = re.compile(r"[a-z][a-z']*")
+_VARIANT = re.compile(r"\(\d+\)$")
+_NO_PROB = -536_870_912  # pocketsphinx's log(0): the word is not in the language model
+
+
+@dataclass(frozen=True, kw_only=True)
+class Lexicon:
+    """Words with their pronunciations (ARPAbet phones) and unigram log-probabilities."""
+
+    pronunciations: dict[str, tuple[tuple[str, ...], ...]]
+    log_prob: dict[str, float]  # [log, the LM's base] unigram probability, present words only
+
+    @staticmethod
+    def read_dictionary(path: Path) -> dict[str, tuple[tuple[str, ...], ...]]:
+        """A CMU-style dictionary ("word(2) P H O N E S" lines) as word -> pronunciations."""
+        prons: dict[str, list[tuple[str, ...]]] = defaultdict(list)
+        for line in path.read_text(errors="replace").splitlines():
+            word, *phones = line.split()
+            word = _VARIANT.sub("", word)
+            if phones and _WORD.fullmatch(word):
+                prons[word].append(tuple(phones))
+        return {w: tuple(p) for w, p in prons.items()}
+
+    def ranked(self) -> list[str]:
+        """Words of the language model, most probable first."""
+        return sorted(self.log_prob, key=lambda w: -self.log_prob[w])
+
+
+def one_edit_apart(a: tuple[str, ...], b: tuple[str, ...]) -> bool:
+    """True if b is a with exactly one phone substituted, inserted or deleted."""
+    if len(a) == len(b):
+        return sum(x != y for x, y in zip(a, b, strict=True)) == 1
+    if abs(len(a) - len(b)) != 1:
+        return False
+    short, long = (a, b) if len(a) < len(b) else (b, a)
+    return any(long[:i] + long[i + 1 :] == short for i in range(len(long)))
+
+
+def garbage_words(
+    vocabulary: Vocabulary,
+    lexicon: Lexicon,
+    *,
+    frequent: int,  # [words] the most frequent words taken
+    near_pool: int,  # [words] near misses are looked for among this many most frequent words
+) -> list[str]:
+    """Frequent words and near misses of the commands, without command words or homophones."""
+    command_prons = {p for w in vocabulary.words for p in lexicon.pronunciations.get(w, ()) if p}
+    # A near miss is measured against the single-word phrases and the longer words of phrases
+    # (three phones or more): the neighbours of "it" or "me" are half the dictionary.
+    targets = {
+        p
+        for phrase in vocabulary.phrases
+        for w in phrase.split(" ")
+        for p in lexicon.pronunciations.get(w, ())
+        if " " not in phrase or len(p) >= 3
+    }
+    out: list[str] = []
+    for rank, word in enumerate(lexicon.ranked()[:near_pool]):
+        prons = lexicon.pronunciations.get(word, ())
+        if word in vocabulary.words or any(p in command_prons for p in prons):
+            continue
+        if rank < frequent or any(one_edit_apart(p, t) for p in prons for t in targets):
+            out.append(word)
+    return out

@@ -1,0 +1,159 @@
+"""The embedded default backend: pocketsphinx 5 with the en-us model of its wheel, offline.
+
+Per utterance (cut by the endpointer) one grammar decode: the grammar's alternatives are the
+vocabulary's phrases and the garbage words (speech.garbage); an utterance whose best path is a
+garbage word is rejected. Before decoding, low-level noise (`dither_rms`) is added: synthetic or
+digitally silent audio has stretches of exact zeros, which the model never heard in training.
+The confidence is the share of the N-best list that agrees with the best path's intent.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pocketsphinx
+
+from perception.errors import CollabError
+from speech.endpointer import EndpointerConfig
+from speech.garbage import Lexicon, garbage_words
+from speech.recognizers import Decision, UtteranceRecognizer
+from speech.vocabulary import Vocabulary
+
+_SEARCH = "commands"
+_NO_PROB = -536_870_912  # pocketsphinx's log(0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PocketsphinxConfig:
+    model_dir: Path | None = None  # acoustic model folder; None: en-us from the wheel
+    dictionary: Path | None = None  # pronunciation dictionary; None: the wheel's cmudict
+    language_model: Path | None = None  # ranks the garbage words; None: the wheel's en-us LM
+    garbage_frequent: int = 500  # [words] the most frequent English words as garbage
+    garbage_near_pool: int = 30_000  # [words] near misses come from this many frequent words
+    nbest: int = 10  # [hypotheses] N-best list for the confidence
+    min_confidence: float = 0.0  # [0, 1] below it an accepted phrase is rejected after all
+    dither_rms: float = 30.0  # [int16 LSB] noise added before decoding (about -60 dBFS)
+    seed: int = 0  # dither noise seed: decoding is deterministic
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.garbage_frequent <= self.garbage_near_pool:
+            raise CollabError("pocketsphinx: need 0 <= garbage_frequent <= garbage_near_pool")
+        if self.nbest < 1:
+            raise CollabError("pocketsphinx nbest must be >= 1")
+        if not 0.0 <= self.min_confidence <= 1.0:
+            raise CollabError(f"pocketsphinx min_confidence {self.min_confidence}: valid: 0..1")
+        if self.dither_rms < 0:
+            raise CollabError("pocketsphinx dither_rms must be >= 0 [LSB]")
+
+
+def jsgf_grammar(phrases: list[str], garbage: list[str]) -> str:
+    """The JSGF grammar: one utterance is one phrase or one garbage word."""
+    alternatives = " | ".join([*phrases, *garbage])
+    return f"#JSGF V1.0;\ngrammar {_SEARCH};\npublic <utterance> = {alternatives};\n"
+
+
+class PocketsphinxRecognizer(UtteranceRecognizer):
+    """Grammar decoding with garbage words, per utterance of the endpointer."""
+
+    def __init__(
+        self,
+        vocabulary: Vocabulary,
+        config: PocketsphinxConfig | None = None,
+        *,
+        endpointer: EndpointerConfig | None = None,
+    ) -> None:
+        super().__init__(vocabulary, endpointer)
+        self.config = c = config or PocketsphinxConfig()
+        model = Path(pocketsphinx.get_model_path()) / "en-us"
+        hmm = c.model_dir or model / "en-us"
+        dictionary = c.dictionary or model / "cmudict-en-us.dict"
+        language_model = c.language_model or model / "en-us.lm.bin"
+        for path, what in ((hmm, "acoustic model"), (dictionary, "dictionary")):
+            if not path.exists():
+                raise CollabError(f"pocketsphinx {what} {path} does not exist")
+        try:
+            self._decoder = pocketsphinx.Decoder(
+                hmm=str(hmm), dict=str(dictionary), lm=None, loglevel="ERROR"
+            )
+        except RuntimeError as exc:
+            raise CollabError(f"pocketsphinx could not load {hmm} ({exc})") from None
+        self._add_pronunciations(vocabulary)
+        missing = [w for w in vocabulary.words if self._decoder.lookup_word(w) is None]
+        if missing:
+            raise CollabError(
+                f"{vocabulary.source}: word(s) {', '.join(missing)} are not in the pronunciation "
+                f"dictionary {dictionary}; give them under [pronunciations], e.g. "
+                f'{missing[0]} = ["K UW K AH"] (ARPAbet phones)'
+            )
+        self.garbage = self._garbage(vocabulary, dictionary, language_model)
+        grammar = jsgf_grammar(list(vocabulary.phrases), self.garbage)
+        self._decoder.add_jsgf_string(_SEARCH, grammar)
+        self._decoder.activate_search(_SEARCH)
+        self._rng = np.random.default_rng(c.seed)
+
+    def decide(self, samples: np.ndarray) -> Decision:
+        c = self.config
+        x = samples.astype(np.float64)
+        if c.dither_rms > 0:
+            x = x + self._rng.normal(0.0, c.dither_rms, len(x))
+        audio = np.clip(np.round(x), -32768, 32767).astype("<i2").tobytes()
+        decoder = self._decoder
+        decoder.start_utt()
+        decoder.process_raw(audio, no_search=False, full_utt=True)
+        decoder.end_utt()
+        hyp = decoder.hyp()
+        text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
+        intent = self.vocabulary.phrases.get(text)
+        if intent is None:
+            return Decision(intent=None, text=text, confidence=0.0)
+        intents = [
+            self.vocabulary.phrases.get(" ".join(h.hypstr.split()))
+            for h in itertools.islice(decoder.nbest(), c.nbest)
+        ]
+        confidence = intents.count(intent) / len(intents) if intents else 1.0
+        if confidence < c.min_confidence:
+            return Decision(intent=None, text=text, confidence=confidence)
+        return Decision(intent=intent, text=text, confidence=confidence)
+
+    def _add_pronunciations(self, vocabulary: Vocabulary) -> None:
+        """Extra pronunciations: a new word, or an alternative "word(k)" of a known one."""
+        decoder = self._decoder
+        for word, prons in vocabulary.pronunciations.items():
+            for phones in prons:
+                name, k = word, 2
+                while decoder.lookup_word(name) is not None:
+                    name, k = f"{word}({k})", k + 1
+                try:
+                    decoder.add_word(name, phones, True)
+                except RuntimeError as exc:
+                    raise CollabError(
+                        f"{vocabulary.source}: pronunciation {phones!r} of {word!r} was refused "
+                        f"({exc}); use the model's phones (ARPAbet: AA AE AH ... ZH)"
+                    ) from None
+
+    def _garbage(self, vocabulary: Vocabulary, dictionary: Path, language_model: Path) -> list[str]:
+        c = self.config
+        if c.garbage_near_pool == 0:
+            return []
+        pronunciations = Lexicon.read_dictionary(dictionary)
+        for word, prons in vocabulary.pronunciations.items():
+            pronunciations[word] = (
+                *pronunciations.get(word, ()),
+                *(tuple(p.split()) for p in prons),
+            )
+        lm = pocketsphinx.NGramModel(
+            self._decoder.config, self._decoder.logmath, str(language_model)
+        )
+        log_prob = {}
+        for word in pronunciations:
+            p = lm.prob([word])
+            if p > _NO_PROB:
+                log_prob[word] = float(p)
+        lexicon = Lexicon(pronunciations=pronunciations, log_prob=log_prob)
+        words = garbage_words(
+            vocabulary, lexicon, frequent=c.garbage_frequent, near_pool=c.garbage_near_pool
+        )
+        return [w for w in words if self._decoder.lookup_word(w) is not None]
