@@ -161,4 +161,5 @@ def mix_at_snr(
         raise CollabError("mix_at_snr: the noise drawn is silent; use noise without gaps")
     gain = np.sqrt(active_power(speech) / (p_noise * 10.0 ** (snr_db / 10.0)))
     mixed = speech.astype(np.float64) + gain * segment
-    return np.clip(np.round(mixed), -32768, 32767).astype(np.int16)
+    out: np.ndarray = np.clip(np.round(mixed), -32768, 32767).astype(np.int16)
+    return out

@@ -52,7 +52,7 @@ class Utterance:
 def level_db(chunk: AudioChunk) -> float:
     """RMS level of a chunk [dBFS], at least -100."""
     power = float(np.mean(chunk.samples.astype(np.float64) ** 2)) / 32768.0**2
-    return max(-100.0, 10.0 * np.log10(power + 1e-10))
+    return max(-100.0, 10.0 * float(np.log10(power + 1e-10)))
 
 
 class Endpointer:
@@ -72,6 +72,7 @@ class Endpointer:
         self._window: deque[bool] = deque(maxlen=max(1, round(c.start_window_s / CHUNK_S)))
         self._pre: deque[AudioChunk] = deque(maxlen=max(1, round(c.pre_roll_s / CHUNK_S)))
         self._speech: list[AudioChunk] = []
+        self._pending: list[AudioChunk] = []
         self._in_speech = False
         self._t_start = 0.0
         self._t_last_voiced = 0.0
@@ -94,6 +95,7 @@ class Endpointer:
                 first = len(self._pre) - len(self._window) + self._window.index(True)
                 self._in_speech = True
                 self._speech = list(self._pre)
+                self._pending = list(self._pre)
                 self._t_start = self._pre[first].t
                 self._t_last_voiced = chunk.t_end
                 self._voiced_s = sum(self._window) * CHUNK_S
@@ -101,6 +103,7 @@ class Endpointer:
                 self._window.clear()
             return None
         self._speech.append(chunk)
+        self._pending.append(chunk)
         if voiced:
             self._t_last_voiced = chunk.t_end
             self._voiced_s += CHUNK_S
@@ -109,6 +112,11 @@ class Endpointer:
         if silent_s >= c.hangover_s - 1e-9 or too_long:
             return self._cut(chunk.t_end)
         return None
+
+    def take_pending(self) -> list[AudioChunk]:
+        """The chunks of the open utterance (pre-roll first) not taken before."""
+        pending, self._pending = self._pending, []
+        return pending
 
     def flush(self) -> Utterance | None:
         """End of stream: the utterance still open, if any."""

@@ -2,10 +2,12 @@
 
 A grammar that holds only the commands maps any speech to its nearest command. Rejection here
 adds, as alternatives of the whole utterance, (1) the most frequent English words and (2) the
-words that sound nearly like a command (one phone substituted, inserted or deleted: "stock" and
-"step" for "stop", "know" for "no"), ranked by the unigram probability of the generic English
-language model. An out-of-vocabulary word then has a better match than the nearest command.
-Homophones of command words ("write" for "right") are left out: no acoustics can tell them.
+frequent words that sound nearly like a command (one phone substituted: "stock" and "step" for
+"stop", "go" for "no"), ranked by the unigram probability of the generic English language model.
+An out-of-vocabulary word then has a better match than the nearest command. Words one phone
+longer or shorter ("stomp", "bright", "resumed") are not taken: measured, they stole a command
+from its speaker far more often than they caught an out-of-vocabulary word. Homophones of
+command words ("write" for "right") are left out: no acoustics can tell them.
 """
 
 from __future__ import annotations
@@ -45,14 +47,9 @@ class Lexicon:
         return sorted(self.log_prob, key=lambda w: -self.log_prob[w])
 
 
-def one_edit_apart(a: tuple[str, ...], b: tuple[str, ...]) -> bool:
-    """True if b is a with exactly one phone substituted, inserted or deleted."""
-    if len(a) == len(b):
-        return sum(x != y for x, y in zip(a, b, strict=True)) == 1
-    if abs(len(a) - len(b)) != 1:
-        return False
-    short, long = (a, b) if len(a) < len(b) else (b, a)
-    return any(long[:i] + long[i + 1 :] == short for i in range(len(long)))
+def one_substitution_apart(a: tuple[str, ...], b: tuple[str, ...]) -> bool:
+    """True if b is a with exactly one phone substituted."""
+    return len(a) == len(b) and sum(x != y for x, y in zip(a, b, strict=True)) == 1
 
 
 def garbage_words(
@@ -78,6 +75,6 @@ def garbage_words(
         prons = lexicon.pronunciations.get(word, ())
         if word in vocabulary.words or any(p in command_prons for p in prons):
             continue
-        if rank < frequent or any(one_edit_apart(p, t) for p in prons for t in targets):
+        if rank < frequent or any(one_substitution_apart(p, t) for p in prons for t in targets):
             out.append(word)
     return out

@@ -94,27 +94,32 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         self._decoder.activate_search(_SEARCH)
         self._rng = np.random.default_rng(c.seed)
 
-    def decide(self, samples: np.ndarray) -> Decision:
-        c = self.config
+    def begin(self) -> None:
+        self._decoder.start_utt()
+
+    def feed(self, samples: np.ndarray) -> None:
         x = samples.astype(np.float64)
-        if c.dither_rms > 0:
-            x = x + self._rng.normal(0.0, c.dither_rms, len(x))
+        if self.config.dither_rms > 0:
+            x = x + self._rng.normal(0.0, self.config.dither_rms, len(x))
         audio = np.clip(np.round(x), -32768, 32767).astype("<i2").tobytes()
+        self._decoder.process_raw(audio, no_search=False, full_utt=False)
+
+    def finish(self) -> Decision:
         decoder = self._decoder
-        decoder.start_utt()
-        decoder.process_raw(audio, no_search=False, full_utt=True)
         decoder.end_utt()
         hyp = decoder.hyp()
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
-        intent = self.vocabulary.phrases.get(text)
+        phrases = self.vocabulary.phrases
+        intent = phrases.get(text)
         if intent is None:
             return Decision(intent=None, text=text, confidence=0.0)
         intents = [
-            self.vocabulary.phrases.get(" ".join(h.hypstr.split()))
-            for h in itertools.islice(decoder.nbest(), c.nbest)
+            phrases.get(" ".join(h.hypstr.split()))
+            for h in itertools.islice(decoder.nbest(), self.config.nbest)
+            if h is not None
         ]
         confidence = intents.count(intent) / len(intents) if intents else 1.0
-        if confidence < c.min_confidence:
+        if confidence < self.config.min_confidence:
             return Decision(intent=None, text=text, confidence=confidence)
         return Decision(intent=intent, text=text, confidence=confidence)
 

@@ -57,34 +57,64 @@ class Recognizer(Protocol):
 
 
 class UtteranceRecognizer(ABC):
-    """A recognizer that cuts the stream with an endpointer and decides per utterance."""
+    """A recognizer behind the endpointer: audio is decoded as it comes, decided at the cut.
+
+    A backend implements `begin` (an utterance starts), `feed` (more of its audio) and `finish`
+    (its end: the decision); the decoding runs while the person speaks, so that only the final
+    search is left when the endpointer cuts.
+    """
 
     def __init__(self, vocabulary: Vocabulary, endpointer: EndpointerConfig | None) -> None:
         self.vocabulary = vocabulary
         self.endpointer = Endpointer(endpointer)
+        self._open = False
 
     def accept(self, chunk: AudioChunk) -> list[VoiceEvent]:
-        utterance = self.endpointer.accept(chunk)
-        return [] if utterance is None else [self._event(utterance)]
+        return self._step(self.endpointer.accept(chunk))
 
     def flush(self) -> list[VoiceEvent]:
-        utterance = self.endpointer.flush()
-        return [] if utterance is None else [self._event(utterance)]
+        return self._step(self.endpointer.flush())
 
-    def _event(self, utterance: Utterance) -> VoiceEvent:
-        decision = self.decide(utterance.samples)
-        return VoiceEvent(
-            intent=decision.intent,
-            text=decision.text,
-            confidence=decision.confidence,
-            t_start=utterance.t_start,
-            t_end=utterance.t_end,
-            t_event=utterance.t_cut,
-        )
+    def decide(self, samples: np.ndarray) -> Decision:
+        """The decision on one utterance's audio (16 kHz mono int16), without the endpointer."""
+        self.begin()
+        self.feed(samples)
+        return self.finish()
+
+    def _step(self, utterance: Utterance | None) -> list[VoiceEvent]:
+        pending = self.endpointer.take_pending()
+        if pending:
+            if not self._open:
+                self.begin()
+                self._open = True
+            self.feed(np.concatenate([c.samples for c in pending]))
+        if self._open and not self.endpointer.in_speech:
+            self._open = False
+            decision = self.finish()
+            if utterance is not None:  # else the endpointer dropped it as too short
+                return [
+                    VoiceEvent(
+                        intent=decision.intent,
+                        text=decision.text,
+                        confidence=decision.confidence,
+                        t_start=utterance.t_start,
+                        t_end=utterance.t_end,
+                        t_event=utterance.t_cut,
+                    )
+                ]
+        return []
 
     @abstractmethod
-    def decide(self, samples: np.ndarray) -> Decision:
-        """The verdict on one utterance's audio (16 kHz mono int16)."""
+    def begin(self) -> None:
+        """An utterance starts."""
+
+    @abstractmethod
+    def feed(self, samples: np.ndarray) -> None:
+        """More audio of the utterance (16 kHz mono int16)."""
+
+    @abstractmethod
+    def finish(self) -> Decision:
+        """The utterance is over: the decision on it."""
 
 
 def make_recognizer(

@@ -19,6 +19,7 @@ import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
@@ -85,12 +86,12 @@ class Vocabulary:
         object.__setattr__(self, "intents", MappingProxyType(dict(self.intents)))
         object.__setattr__(self, "pronunciations", MappingProxyType(dict(self.pronunciations)))
 
-    @property
+    @cached_property
     def phrases(self) -> dict[str, str]:
         """Every phrase -> its intent."""
         return {p: intent for intent, phrases in self.intents.items() for p in phrases}
 
-    @property
+    @cached_property
     def words(self) -> tuple[str, ...]:
         """The distinct words of all phrases, sorted."""
         return tuple(sorted({w for p in self.phrases for w in p.split(" ")}))

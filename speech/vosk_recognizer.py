@@ -103,12 +103,17 @@ class VoskRecognizer(UtteranceRecognizer):
                 f"{vocabulary.source}: word(s) {', '.join(missing)} are not in the vosk model "
                 f"{path}; use other words or a model that knows them"
             )
-        self._grammar = json.dumps(vosk_grammar(vocabulary))
-        self._vosk = vosk
+        self._recognizer = vosk.KaldiRecognizer(
+            self._model, SAMPLE_RATE_HZ, json.dumps(vosk_grammar(vocabulary))
+        )
+        self._recognizer.SetWords(True)
 
-    def decide(self, samples: np.ndarray) -> Decision:
-        recognizer = self._vosk.KaldiRecognizer(self._model, SAMPLE_RATE_HZ, self._grammar)
-        recognizer.SetWords(True)
-        recognizer.AcceptWaveform(samples.astype("<i2").tobytes())
-        result = json.loads(recognizer.FinalResult())
+    def begin(self) -> None:
+        self._recognizer.Reset()
+
+    def feed(self, samples: np.ndarray) -> None:
+        self._recognizer.AcceptWaveform(samples.astype("<i2").tobytes())
+
+    def finish(self) -> Decision:
+        result = json.loads(self._recognizer.FinalResult())
         return decision_from_result(result, self.vocabulary, self.config.min_confidence)

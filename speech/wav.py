@@ -30,7 +30,8 @@ def read_wav(path: Path) -> np.ndarray:
     mono = samples.mean(axis=1) if samples.shape[1] > 1 else samples[:, 0]
     if rate != SAMPLE_RATE_HZ:
         mono = resample(mono, rate, SAMPLE_RATE_HZ)
-    return np.clip(np.round(mono * 32768.0), -32768, 32767).astype(np.int16)
+    out: np.ndarray = np.clip(np.round(mono * 32768.0), -32768, 32767).astype(np.int16)
+    return out
 
 
 def read_wav_raw(path: Path) -> tuple[np.ndarray, int]:

@@ -147,7 +147,7 @@ def _stream(
 
     stream = np.concatenate([room(LEAD_S), clip.astype(np.float64), room(TAIL_S)])
     stream = np.clip(stream, -32768, 32767).astype(np.int16)
-    if noise is not None:
+    if noise is not None and snr_db is not None:
         stream = mix_at_snr(stream, noise, snr_db=snr_db, rng=rng)
     answer: str | None = None
     chunks = list(chunks_of(stream, t0=t0))

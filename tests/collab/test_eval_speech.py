@@ -1,0 +1,73 @@
+"""`collab eval speech`: labelled WAVs with a custom vocabulary, the JSON results, errors."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from collab.cli import main
+
+CORPUS = Path(__file__).resolve().parents[2] / "recordings" / "speech"
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Speech Commands layout: a folder per label, a noise folder that is not a label."""
+    root = tmp_path_factory.mktemp("commands")
+    for label, clip in [
+        ("stop", "stop/flite-slt.wav"),
+        ("stop", "stop/festival-kal_diphone.wav"),
+        ("yes", "yes/flite-slt.wav"),
+        ("bed", "bed/flite-slt.wav"),
+        ("house", "house/flite-rms.wav"),
+    ]:
+        (root / label).mkdir(exist_ok=True)
+        shutil.copy(CORPUS / clip, root / label / clip.replace("/", "_"))
+    (root / "_background_noise_").mkdir()
+    shutil.copy(CORPUS / "_background_noise_" / "cell.wav", root / "_background_noise_")
+    (root / "vocab.toml").write_text('[intents]\nstop = ["stop"]\nyes = ["yes"]\nleft = ["left"]\n')
+    return root
+
+
+def test_a_custom_vocabulary_gives_the_documented_json(
+    folder: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert (
+        main(["eval", "speech", str(folder), "--vocab", str(folder / "vocab.toml"), "--json"]) == 0
+    )
+    results = json.loads(capsys.readouterr().out)
+    for key in ("recall", "recall_overall", "false_accept_rate", "confusions", "latency_ms_median",
+                "real_time_factor", "clips"):  # fmt: skip
+        assert key in results
+    assert results["clips"] == 5
+    assert results["positive_clips"] == 3 and results["negative_clips"] == 2
+    assert results["recall"] == {"stop": 1.0, "yes": 1.0}
+    assert results["false_accept_rate"] == 0.0
+    assert results["confusions"]["none"] == {"none": 2}
+    assert results["intents_without_clips"] == ["left"]
+    assert 0 < results["latency_ms_median"] < 1000 and results["real_time_factor"] > 0
+
+
+def test_noise_is_mixed_from_the_noise_folder(
+    folder: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["eval", "speech", str(folder), "--snr", "20", "--per-label", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "(4 clips, pocketsphinx, noise at 20 dB SNR)" in out
+    assert "false accepts" in out
+
+
+def test_bad_folders_are_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "speech", str(tmp_path / "none")]) == 2
+    assert "not a folder" in capsys.readouterr().err
+    assert main(["eval", "speech", str(tmp_path)]) == 2
+    assert "no WAV files in label folders" in capsys.readouterr().err
+    (tmp_path / "stop").mkdir()
+    (tmp_path / "stop" / "a.wav").write_bytes(b"not a wav")
+    assert main(["eval", "speech", str(tmp_path), "--snr", "10"]) == 2
+    assert "--snr needs noise" in capsys.readouterr().err
+    assert main(["eval", "speech", str(tmp_path)]) == 2
+    assert "a.wav: not a WAV file" in capsys.readouterr().err

@@ -1,0 +1,127 @@
+"""The embedded default: corpus WAVs through pocketsphinx; commands heard, strangers rejected."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from perception.errors import CollabError
+from speech.audio import chunks_of
+from speech.garbage import one_substitution_apart
+from speech.pocketsphinx_recognizer import (
+    PocketsphinxConfig,
+    PocketsphinxRecognizer,
+    jsgf_grammar,
+)
+from speech.recognizers import VoiceEvent
+from speech.vocabulary import load_vocabulary, vocabulary_from_dict
+from speech.wav import read_wav
+
+CORPUS = Path(__file__).resolve().parents[2] / "recordings" / "speech"
+
+
+@pytest.fixture(scope="module")
+def recognizer() -> PocketsphinxRecognizer:
+    return PocketsphinxRecognizer(load_vocabulary())
+
+
+def stream(*clips: str, gap_s: float = 0.8) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    parts = [rng.normal(0, 10, 8000)]
+    for clip in clips:
+        parts += [read_wav(CORPUS / clip).astype(np.float64), rng.normal(0, 10, int(gap_s * 16000))]
+    return np.clip(np.round(np.concatenate(parts)), -32768, 32767).astype(np.int16)
+
+
+def hear(recognizer: PocketsphinxRecognizer, samples: np.ndarray) -> list[VoiceEvent]:
+    events = [e for c in chunks_of(samples) for e in recognizer.accept(c)]
+    return events + recognizer.flush()
+
+
+@pytest.mark.parametrize(
+    ("clip", "intent"),
+    [
+        ("stop/flite-slt.wav", "stop"),
+        ("stop/festival-kal_diphone.wav", "stop"),
+        ("yes/flite-slt.wav", "yes"),
+        ("follow_me/flite-rms.wav", "follow"),
+    ],
+)
+def test_commands_are_heard(recognizer: PocketsphinxRecognizer, clip: str, intent: str) -> None:
+    [event] = hear(recognizer, stream(clip))
+    assert event.intent == intent
+    assert event.text in recognizer.vocabulary.intents[intent]
+    assert 0.0 < event.confidence <= 1.0
+    assert event.t_start == pytest.approx(0.5, abs=0.08)
+    assert event.t_start < event.t_end < event.t_event
+
+
+@pytest.mark.parametrize(
+    "clip",
+    [
+        "go/espeak-en-us-s160-p50.wav",
+        "bed/flite-slt.wav",
+        "house/flite-rms.wav",
+        "marvin/espeak-en-us-s160-p50.wav",
+    ],
+)
+def test_out_of_vocabulary_words_are_rejected(
+    recognizer: PocketsphinxRecognizer, clip: str
+) -> None:
+    [event] = hear(recognizer, stream(clip))
+    assert event.rejected and event.confidence == 0.0
+
+
+def test_two_commands_in_one_stream_are_two_events(recognizer: PocketsphinxRecognizer) -> None:
+    events = hear(recognizer, stream("stop/flite-slt.wav", "follow_me/flite-rms.wav"))
+    assert [e.intent for e in events] == ["stop", "follow"]
+    assert events[0].t_event < events[1].t_start
+
+
+def test_the_garbage_holds_no_command_and_no_homophone(recognizer: PocketsphinxRecognizer) -> None:
+    garbage = set(recognizer.garbage)
+    assert {"go", "stock", "step"} <= garbage  # a frequent word and near misses
+    assert not garbage & set(recognizer.vocabulary.words)
+    assert not {"write", "rite", "know"} & garbage  # homophones of "right" and "no"
+    assert one_substitution_apart(("S", "T", "AA", "P"), ("S", "T", "AA", "K"))
+    assert not one_substitution_apart(("S", "T", "AA", "P"), ("S", "T", "AA", "M", "P"))
+
+
+def test_the_grammar_is_phrases_or_garbage() -> None:
+    grammar = jsgf_grammar(["stop", "robot stop"], ["top"])
+    assert grammar.endswith("public <utterance> = stop | robot stop | top;\n")
+
+
+def test_a_custom_vocabulary_with_a_new_word(tmp_path: Path) -> None:
+    vocabulary = vocabulary_from_dict(
+        {"intents": {"stop": ["kuka stop"]}, "pronunciations": {"kuka": ["K UW K AH"]}}
+    )
+    recognizer = PocketsphinxRecognizer(
+        vocabulary, PocketsphinxConfig(garbage_frequent=0, garbage_near_pool=0)
+    )
+    assert recognizer.garbage == []
+    assert recognizer.decide(stream("stop/flite-slt.wav")).intent in ("stop", None)
+
+
+def test_unknown_words_are_a_clear_error() -> None:
+    vocabulary = vocabulary_from_dict({"intents": {"grab": ["grabulate"]}}, source="mine.toml")
+    with pytest.raises(
+        CollabError, match=r"mine.toml: word\(s\) grabulate are not in .*\[pronunciations\]"
+    ):
+        PocketsphinxRecognizer(
+            vocabulary, PocketsphinxConfig(garbage_near_pool=0, garbage_frequent=0)
+        )
+    bad = vocabulary_from_dict(
+        {"intents": {"go": ["zork"]}, "pronunciations": {"zork": ["Q Q"]}}, source="bad.toml"
+    )
+    with pytest.raises(CollabError, match=r"bad\.toml: pronunciation 'Q Q' of 'zork' was refused"):
+        PocketsphinxRecognizer(bad, PocketsphinxConfig(garbage_near_pool=0, garbage_frequent=0))
+
+
+def test_bad_settings_are_refused() -> None:
+    with pytest.raises(CollabError, match="garbage_frequent <= garbage_near_pool"):
+        PocketsphinxConfig(garbage_frequent=10, garbage_near_pool=5)
+    with pytest.raises(CollabError, match=r"min_confidence 1\.5"):
+        PocketsphinxConfig(min_confidence=1.5)
