@@ -21,7 +21,6 @@ from speech.vocabulary import Vocabulary
 
 _WORD = re.compile(r"[a-z][a-z']*")
 _VARIANT = re.compile(r"\(\d+\)$")
-_NO_PROB = -536_870_912  # pocketsphinx's log(0): the word is not in the language model
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -1,10 +1,10 @@
 """The embedded default backend: pocketsphinx 5 with the en-us model of its wheel, offline.
 
-Per utterance (cut by the endpointer) one grammar decode: the grammar's alternatives are the
-vocabulary's phrases and the garbage words (speech.garbage); an utterance whose best path is a
-garbage word is rejected. Before decoding, low-level noise (`dither_rms`) is added: synthetic or
-digitally silent audio has stretches of exact zeros, which the model never heard in training.
-The confidence is the share of the N-best list that agrees with the best path's intent.
+Each utterance of the endpointer is decoded while it is spoken, with a grammar whose alternatives
+are the vocabulary's phrases and the garbage words (speech.garbage); an utterance whose best path
+is a garbage word is rejected. Before decoding, low-level noise (`dither_rms`) is added:
+synthetic or digitally silent audio has stretches of exact zeros, which the model never heard
+in training. The confidence is the share of the N-best list that agrees with the best path's intent.
 """
 
 from __future__ import annotations
