@@ -27,6 +27,7 @@ EVAL_MODULES: tuple[str, ...] = (
     "collab.evals.contact",
     "collab.evals.depth",
     "collab.evals.gestures",
+    "collab.evals.speech",
 )
 
 #: `collab bench NAME`: modules of the same shape as the eval suites.
