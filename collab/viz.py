@@ -16,7 +16,8 @@ Entity tree (design brief section 10):
   plots/depth_space/distance   each control point's depth-space distance [m], plot rate
   plots/truth/distance         true robot-person distance [m]; plots/truth/control_points each
   plots/mode                   the mode's index (see the series name), plot rate
-  events                       TextLog: mode transitions with their cause, task events
+  events                       TextLog: mode transitions with their cause, task events, contacts,
+                               and `session end: N ticks, T s` when the logger closes
 Timelines: `time` (duration, s) and `tick` (sequence). Plots are buffered and sent in columns,
 so logging costs the 1 kHz loop little; the 3D scene is logged at its own lower rate.
 """
@@ -24,6 +25,8 @@ so logging costs the 1 kHz loop little; the 3D scene is logged at its own lower 
 from __future__ import annotations
 
 import math
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -31,11 +34,13 @@ import cv2
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.chunk import RrdReader
 
 from collab.config import VizConfig
 from collab.modes import Mode, ModeChange
 from perception.camera import Camera, DepthFrame
 from perception.depth_perception import DepthPercept
+from perception.errors import CollabError
 from perception.robot import RobotModel
 from perception.skeleton import BONES, JOINT_NAMES, Skeleton
 
@@ -154,6 +159,8 @@ class RerunLogger:
         self._contacts_shown = False
         self._skeleton_shown = False
         self._contact_shown = False
+        self._control_period_s = control_period_s
+        self._last_tick: int | None = None
 
     # --- the Logger protocol -------------------------------------------------------------------
 
@@ -238,6 +245,7 @@ class RerunLogger:
 
     def log_tick(self, record: TickRecord) -> None:
         tick, t = record.tick, record.t
+        self._last_tick = tick
         if tick % self.plot_every == 0:
             joints = record.observation.joints
             full = self._position.add(tick, t, joints.q)
@@ -309,6 +317,15 @@ class RerunLogger:
         self._closed = True
         for columns in self._columns:
             columns.flush(self.rec)
+        if self._last_tick is not None:
+            # the run's length, which no other entity holds exactly (plots stop at the last
+            # sample); logged at the end of the last tick, as the summary's sim_time_s
+            ticks = self._last_tick + 1
+            t_end = ticks * self._control_period_s
+            self._at(ticks, t_end)
+            self.rec.log(
+                "events", rr.TextLog(f"session end: {ticks} ticks, {t_end:.3f} s", level="INFO")
+            )
         self.rec.flush()
         self.rec.disconnect()
 
@@ -691,3 +708,131 @@ def log_pointing(
             labels=[f"{event.gesture} {event.confidence:.2f}"],
         ),
     )
+
+
+# --- reading back -----------------------------------------------------------------------------
+# A recording read back from its file (`collab review`): the `events` lines and the chosen plots,
+# on the `time` timeline. Only what the file holds; what it means is collab/review.py's business.
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    import pyarrow as pa
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordedLine:
+    """One `events` line as logged."""
+
+    t: float | None  # [s] on the `time` timeline; None for a static line
+    tick: int | None
+    level: str
+    text: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordedSeries:
+    """One plot entity's scalars, in time order."""
+
+    t: FloatArray  # [s] (n,)
+    values: FloatArray  # (n, width); NaN where a row had fewer values
+    names: tuple[str, ...]  # the series' names (its static SeriesLines); () if none were logged
+
+
+@dataclass(frozen=True, kw_only=True)
+class Recording:
+    application_id: str
+    name: str | None  # the recording's name (`collab run` gives the scenario's)
+    lines: tuple[RecordedLine, ...]  # static lines first, then by time; file order within a time
+    series: Mapping[str, RecordedSeries]  # by entity path without the leading "/"
+
+
+def read_recording(path: Path, *, series: Sequence[str] = ()) -> Recording:
+    """The `events` lines and the given plot entities (e.g. "plots/truth/distance") of a `.rrd`.
+
+    Raises CollabError when the file is not a readable Rerun recording, with Rerun's reason.
+    """
+    try:
+        with warnings.catch_warnings():
+            # a file cut short (a killed run) has no footer: Rerun still reads it from the start
+            warnings.filterwarnings("ignore", message="RRD file has no footer")
+            reader = RrdReader(path)
+            stores = reader.recordings()
+            if not stores:
+                raise CollabError(f"{path} holds no recording (a blueprint only, or nothing)")
+            content = ["/events", "/__properties", *(f"/{entity}" for entity in series)]
+            chunks = list(reader.stream(store=stores[0]).filter(content=content))
+    except (RuntimeError, ValueError) as exc:
+        raise CollabError(f"{path} is not a readable Rerun recording (.rrd): {exc}") from exc
+    name: str | None = None
+    lines: list[tuple[bool, int, int, RecordedLine]] = []  # (temporal, time [ns], order, line)
+    parts: dict[str, list[tuple[np.ndarray, pa.ListArray]]] = {}
+    names: dict[str, tuple[str, ...]] = {}
+    for chunk in chunks:
+        batch = chunk.to_record_batch()
+        fields = set(batch.schema.names)
+        entity = chunk.entity_path.lstrip("/")
+        if entity == "__properties":
+            if "RecordingInfo:name" in fields:
+                for value in batch.column("RecordingInfo:name").to_pylist():
+                    name = value[0] if value else name
+        elif chunk.is_static:
+            if "SeriesLines:names" in fields:
+                for value in batch.column("SeriesLines:names").to_pylist():
+                    names[entity] = tuple(value or ())
+            if entity == "events" and "TextLog:text" in fields:
+                for _, text, level in _text_rows(batch):
+                    line = RecordedLine(t=None, tick=None, level=level, text=text)
+                    lines.append((False, 0, len(lines), line))
+        elif "time" in fields:  # rows on other timelines only are not on the session's clock
+            t_ns = batch.column("time").to_numpy(zero_copy_only=False)
+            timed = ~np.isnat(t_ns)
+            t_ns = t_ns.astype("timedelta64[ns]").astype(np.int64)
+            if entity == "events" and "TextLog:text" in fields:
+                ticks = batch.column("tick").to_pylist() if "tick" in fields else [None] * len(t_ns)
+                for k, text, level in _text_rows(batch):
+                    if timed[k]:
+                        line = RecordedLine(
+                            t=int(t_ns[k]) / 1e9, tick=ticks[k], level=level, text=text
+                        )
+                        lines.append((True, int(t_ns[k]), len(lines), line))
+            elif "Scalars:scalars" in fields:
+                scalars = batch.column("Scalars:scalars").filter(timed)
+                parts.setdefault(entity, []).append((t_ns[timed], scalars))
+    lines.sort(key=lambda item: item[:3])
+    return Recording(
+        application_id=stores[0].application_id,
+        name=name,
+        lines=tuple(item[3] for item in lines),
+        series={entity: _series(p, names.get(entity, ())) for entity, p in parts.items()},
+    )
+
+
+def _text_rows(batch: pa.RecordBatch) -> list[tuple[int, str, str]]:
+    """(row, text, level) of each TextLog text (a row may hold several)."""
+    texts = batch.column("TextLog:text").to_pylist()
+    has_level = "TextLog:level" in batch.schema.names
+    levels = batch.column("TextLog:level").to_pylist() if has_level else [None] * len(texts)
+    out: list[tuple[int, str, str]] = []
+    for k, (row_texts, row_levels) in enumerate(zip(texts, levels, strict=True)):
+        for i, text in enumerate(row_texts or ()):
+            level = row_levels[min(i, len(row_levels) - 1)] if row_levels else "INFO"
+            out.append((k, text, level))
+    return out
+
+
+def _series(parts: list[tuple[np.ndarray, pa.ListArray]], names: tuple[str, ...]) -> RecordedSeries:
+    """The chunks' rows as one (n, width) array, sorted by time (stable: file order at a tie)."""
+    t_ns = np.concatenate([t for t, _ in parts])
+    lengths = np.concatenate(
+        [s.value_lengths().fill_null(0).to_numpy(zero_copy_only=False) for _, s in parts]
+    ).astype(np.int64)
+    flat = np.concatenate(
+        [s.flatten().to_numpy(zero_copy_only=False).astype(float) for _, s in parts]
+    )
+    values = np.full((len(t_ns), int(lengths.max(initial=0))), np.nan)
+    row = np.repeat(np.arange(len(t_ns)), lengths)
+    starts = np.cumsum(lengths) - lengths
+    values[row, np.arange(len(flat)) - starts[row]] = flat
+    order = np.argsort(t_ns, kind="stable")
+    return RecordedSeries(t=t_ns[order] / 1e9, values=values[order], names=names)
