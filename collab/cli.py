@@ -18,6 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "collab.snapshot",
     "collab.calibrate",
     "collab.gesture_commands",
+    "collab.review",
 )
 
 #: `collab eval NAME`: modules with `NAME`, `HELP`, `add_arguments(parser)` and
