@@ -68,8 +68,6 @@ __all__ = [
     "load_timeline",
 ]
 
-_PNG_FAST = [cv2.IMWRITE_PNG_COMPRESSION, 1]  # speed over size: a VGA frame in a few ms
-
 
 class _Stream(Protocol):
     def flush(self) -> None: ...
@@ -201,7 +199,9 @@ class RecordingWriter:
         if self._last_depth_tick is not None and tick <= self._last_depth_tick:
             raise ValueError(f"depth ticks must increase: {tick} after {self._last_depth_tick}")
         mm = depth_to_mm(depth)
-        ok, png = cv2.imencode(".png", mm, _PNG_FAST)
+        # OpenCV's default PNG settings: about 30 ms and 300 kB for a noisy 640x480 frame here,
+        # faster than an explicit level 1 (50 ms); level 0 is 17 ms but twice the bytes
+        ok, png = cv2.imencode(".png", mm)
         if not ok:
             raise CollabError(f"depth frame at tick {tick}: OpenCV could not encode it as PNG")
         if self._depth is None:

@@ -43,7 +43,7 @@ IntArray = np.ndarray
 _LAYOUT = "docs/recording-format.md"
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)  # arrays inside: no field-wise ==
 class Recording:
     """A recording folder, read whole (depth images on demand). Open it with `Recording.open`."""
 

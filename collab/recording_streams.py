@@ -35,7 +35,7 @@ FloatArray = np.ndarray
 IntArray = np.ndarray
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)  # arrays: compare the fields yourself
 class AudioTrack:
     """The recorded audio and where each chunk the session heard sits on the session clock."""
 
@@ -121,7 +121,7 @@ def read_audio(directory: Path, notes: list[str], complete: bool) -> AudioTrack 
     )
     if not index_path.exists():
         # a recording made by hand may leave the chunks out: one chunk from t = 0
-        chunk_t, chunk_start = [0.0][: len(samples) > 0], [0][: len(samples) > 0]
+        chunk_t, chunk_start = ([0.0], [0]) if len(samples) else ([], [])
     else:
         rows = read_csv(index_path, AUDIO_COLUMNS, notes)
         chunks: list[tuple[float, int, int]] = []  # t [s], first sample, samples

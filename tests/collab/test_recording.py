@@ -444,3 +444,40 @@ def test_equal_timelines_have_no_differences_and_one_change_is_one_difference(
     assert [str(d) for d in compare_timelines(run, run[:2])] == [
         "missing: tick 510 (t = 0.51 s) mode: contactless"
     ]
+
+
+# --- recordings made by hand --------------------------------------------------------------------
+
+
+def test_a_recording_made_by_hand_from_kinect_files_reads(tmp_path: Path) -> None:
+    """The minimum of docs/recording-format.md: session.toml, a Kinect CSV, ticks, a plain WAV."""
+    rec_dir = tmp_path / "mine"
+    rec_dir.mkdir()
+    (rec_dir / "session.toml").write_text('name = "mine"\n\n[recording]\nformat = 1\n')
+    kinect = "\n".join(
+        f"{us} " + " ".join(["0.1 0.2 2.0 1"] * 20) for us in (0, 33333, 66667)
+    )  # the Kinect CSV's 81 columns
+    (rec_dir / "skeleton.csv").write_text(kinect + "\n")
+    (rec_dir / "skeleton_ticks.csv").write_text("tick,t\n0,0.0\n33,0.033333\n67,0.066667\n")
+    with wave.open(str(rec_dir / "audio.wav"), "wb") as wav:
+        wav.setnchannels(1)
+        wav.setsampwidth(2)
+        wav.setframerate(16000)
+        wav.writeframes(audio_at(0).tobytes())
+    rec = Recording.open(rec_dir)
+    assert rec.config == {"name": "mine"} and not rec.complete and rec.warnings == ()
+    assert [tick for tick, _ in rec.skeletons] == [0, 33, 67]
+    first = rec.skeletons[0][1]
+    assert first.tracked and np.array_equal(first.confidence, np.ones(20))
+    assert np.array_equal(first.positions[0], [-0.1, -0.2, 2.0])  # Kinect space -> optical frame
+    assert rec.audio is not None and rec.audio.chunks()[0][0] == 0.0
+    assert np.array_equal(rec.audio.samples, audio_at(0))
+
+
+def test_a_depth_tick_not_recorded_is_an_error_listing_the_recorded_ones(tmp_path: Path) -> None:
+    with new_writer(tmp_path / "rec") as writer:
+        writer.depth(100, 0.1, depth_at(100))
+        writer.depth(200, 0.2, depth_at(200))
+    rec = Recording.open(tmp_path / "rec")
+    with pytest.raises(CollabError, match=r"no depth image at tick 150 \(ticks: 100..200\)"):
+        rec.depth(150)
