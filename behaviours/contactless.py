@@ -5,9 +5,9 @@ Commands (from collab/fusion.py, through the session):
 - `place(target)`: as point, then down to place_m over the table, lets go, and back up;
 - `handover`: the tool goes to a pose in front of the person's collaborating hand (offset_m
   towards the robot, at the hand's height), following the hand while it approaches, and waits
-  there for the person to take the object: `taken` (a contact by that hand, or the voice
-  "release") lets go and the tool retracts to where it was on entry; after handover_timeout_s it
-  retracts anyway;
+  there for the person to take the object: `taken` (a contact by that hand, on the way or
+  there, or the voice "release") lets go and the tool retracts to the ready pose; after
+  handover_timeout_s it retracts anyway;
 - `follow`: the tool keeps follow_distance_m from the hand, on the line from the hand to the tool;
 - `nudge(direction)`: the goal moves by nudge_m: left/right in the person's frame (their left as
   they face the robot; +y of W when nobody is tracked), up/down along z of W;
@@ -48,6 +48,7 @@ class ContactlessConfig:
     follow_distance_m: float = 0.3  # [m] from the hand while following
     nudge_m: float = 0.05  # [m] one voice step
     release_s: float = 0.5  # [s] the gripper opening, before the tool moves away
+    ready_m: tuple[float, float, float] = (0.55, 0.0, 0.35)  # [m] where a handover retracts to
     workspace_min_m: tuple[float, float, float] = (0.15, -0.6, 0.05)  # [m] box of goals, in W
     workspace_max_m: tuple[float, float, float] = (0.8, 0.6, 0.7)  # [m]
     orientation_gain_1_s: float = 2.0  # [1/s]
@@ -56,8 +57,12 @@ class ContactlessConfig:
         positive = (self.speed_m_s, self.slow_radius_m, self.tolerance_m, self.nudge_m)
         if min(positive) <= 0:
             raise ValueError("contactless speed, slow radius, tolerance and nudge must be > 0")
-        if len(self.workspace_min_m) != 3 or len(self.workspace_max_m) != 3:
-            raise ValueError("contactless workspace corners need x, y, z [m]")
+        if (
+            len(self.workspace_min_m) != 3
+            or len(self.workspace_max_m) != 3
+            or len(self.ready_m) != 3
+        ):
+            raise ValueError("contactless workspace corners and ready_m need x, y, z [m]")
         if any(a >= b for a, b in zip(self.workspace_min_m, self.workspace_max_m, strict=True)):
             raise ValueError("contactless workspace_min_m must be below workspace_max_m")
 
@@ -84,7 +89,7 @@ class State(enum.Enum):
     HANDING_OVER = "handing over"  # to the hand
     OFFERING = "offering"  # at the hand, waiting for the object to be taken
     RELEASING = "releasing"  # letting go, before moving away
-    RETRACTING = "retracting"  # back to where the tool was on entry
+    RETRACTING = "retracting"  # back to the ready pose
     FOLLOWING = "following"
 
 
@@ -105,7 +110,7 @@ class Contactless:
         self.goal_m: FloatArray | None = None  # [m] where the tool is heading, in W
         self.events: list[str] = []  # what happened since the caller last emptied it
         self.holding = True  # the robot holds an object (to hand over or put down)
-        self._home = np.zeros(3)
+        self._home = np.array(self.config.ready_m, dtype=float)
         self._since = 0.0
         self._after_release = State.RETRACTING
         self._place_stage = 0
@@ -113,11 +118,11 @@ class Contactless:
 
     @property
     def awaiting_take(self) -> bool:
-        """Offering the object at the hand: a contact by that hand means it is taken."""
-        return self.state is State.OFFERING
+        """Bringing or offering the object to the hand: a contact by that hand means it is taken
+        (people reach for what they are handed before it arrives)."""
+        return self.state in (State.HANDING_OVER, State.OFFERING)
 
     def initialise(self, percepts: Percepts) -> None:
-        self._home = np.array(percepts.tool_pose[:3, 3])
         self.state = State.IDLE
         self.goal_m = None
 
@@ -131,7 +136,7 @@ class Contactless:
         tool = np.asarray(percepts.tool_pose[:3, 3])
         name = command.name
         if name == "taken":
-            if self.state is State.OFFERING:
+            if self.awaiting_take:
                 self._release(percepts.t, then=State.RETRACTING)
             else:
                 self.events.append("taken: nothing offered, ignored")

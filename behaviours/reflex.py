@@ -22,8 +22,9 @@ class Reflex:
     positive and the robot yields). The speed tapers to a tenth as the largest displacement of
     any control point (or the contact point) since the contact nears distance_m, and the
     reflex holds once it is reached, so the bound holds within the little the safety filter
-    needs to brake from there; `done` then turns true once the reference is at rest (the
-    session fires reflex_done). Without any contact percept it only holds.
+    needs to brake from there; `done` then turns true once the reference is at rest, or
+    settle_s after the hold began (the safety filter's repulsion from a person nearby may keep
+    it moving) (the session fires reflex_done). Without any contact percept it only holds.
     """
 
     name = "reflex"
@@ -36,6 +37,7 @@ class Reflex:
         speed_m_s: float = 0.15,  # [m/s] of the fastest moving point
         slow_distance_m: float = 0.02,  # [m] the speed tapers to a tenth over the last this much
         timeout_s: float = 1.0,  # [s] hold after this even if the distance is not reached
+        settle_s: float = 0.5,  # [s] done this long after the hold began, even if not at rest
         posture_gain_1_s: float = 1.0,  # [1/s] the safety filter's posture gain
         damping_m: float = 0.02,  # [m] lambda of the contact point's damped pseudo-inverse
     ) -> None:
@@ -44,6 +46,8 @@ class Reflex:
         self.speed_m_s = speed_m_s
         self.slow_distance_m = slow_distance_m
         self.timeout_s = timeout_s
+        self.settle_s = settle_s
+        self._finished_t = 0.0
         self.posture_gain_1_s = posture_gain_1_s
         self.damping_m = damping_m
         self._finished = True
@@ -82,6 +86,7 @@ class Reflex:
                 self._joint_direction = np.asarray(contact.residual) / norm
         if self._contact_point is None and self._joint_direction is None:
             self._finished = True
+            self._finished_t = percepts.t
         self._start_points = self._points(q)
 
     def update(self, percepts: Percepts) -> TaskCommand:
@@ -91,8 +96,10 @@ class Reflex:
             remaining = self.distance_m - travelled
             if remaining <= 0 or percepts.t - self._start_t >= self.timeout_s:
                 self._finished = True
+                self._finished_t = percepts.t
         if self._finished:
-            self._done = bool(np.max(np.abs(percepts.reference.dq)) < 1e-3)
+            at_rest = bool(np.max(np.abs(percepts.reference.dq)) < 1e-3)
+            self._done = at_rest or percepts.t - self._finished_t >= self.settle_s
             return TaskCommand.hold()
         speed = self.speed_m_s * float(np.clip(remaining / self.slow_distance_m, 0.1, 1.0))
         dq = self._joint_velocity(q, speed)

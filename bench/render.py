@@ -40,7 +40,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args()
 
-    config = load_session_config("default")
+    config = load_session_config("coexistence")
     robot = RobotModel.default()
     cell = build_cell(
         config, nominal=robot, q0=np.radians(config.robot.q0_deg), rng=np.random.default_rng(0)

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 from collab.config import load_session_config, scenario_names
+from collab.outputs import add_output_arguments, open_loggers, report
 from perception.errors import CollabError
 
 #: Further top-level commands: modules with `register(subparsers)`, which adds the command's
 #: parser and sets `handler` (a function of the parsed arguments returning the exit code).
 COMMAND_MODULES: tuple[str, ...] = (
+    "collab.replay",
     "collab.snapshot",
     "collab.calibrate",
     "collab.gesture_commands",
@@ -50,8 +50,9 @@ def _add_run(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "run",
         help="run a session in the simulated cell",
         description=(
-            "Run a session: the simulated cell (arm, and later the person, the depth camera and "
-            "speech) under the mode machine, logged to Rerun. With no SCENARIO the default runs."
+            "Run a session: the simulated cell (the arm, the person, the depth camera, the "
+            "microphone) under the mode machine, logged to Rerun and recorded on request. With "
+            "no SCENARIO the demo runs."
         ),
     )
     run.add_argument(
@@ -67,51 +68,21 @@ def _add_run(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="simulated seconds (overrides the scenario)",
     )
     run.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
-    run.add_argument(
-        "--save", type=Path, metavar="FILE.rrd", help="write the Rerun recording to this file"
-    )
-    run.add_argument("--spawn", action="store_true", help="open the Rerun viewer and stream to it")
-    run.add_argument(
-        "--summary", type=Path, metavar="FILE.json", help="write the run's summary as JSON"
-    )
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_output_arguments(run)
     run.set_defaults(handler=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     from collab.progress import ProgressBar
-    from collab.session import Logger, build_simulated_session
+    from collab.session import build_simulated_session
 
     config = load_session_config(args.scenario).with_overrides(
         duration_s=args.duration, seed=args.seed
     )
-    logger: Logger | None = None
-    if args.save is not None or args.spawn:
-        from collab.viz import RerunLogger
-
-        if args.save is not None and args.save.parent and not args.save.parent.exists():
-            raise CollabError(f"--save {args.save}: folder {args.save.parent} does not exist")
-        logger = RerunLogger(
-            config=config.viz,
-            control_period_s=config.period_s,
-            save=args.save,
-            spawn=args.spawn,
-            recording_name=config.name,
-        )
-    session = build_simulated_session(config, logger=logger)
+    session = build_simulated_session(config, logger=open_loggers(args, config))
     progress = None if args.quiet else ProgressBar(f"{config.name} {config.duration_s:g} s")
     summary = session.run(progress=progress)
-    data = summary.to_json_dict()
-    if args.summary is not None:
-        args.summary.write_text(json.dumps(data, indent=2) + "\n")
-    modes = " -> ".join(f"{m['mode']}@{m['t']:.2f}s" for m in data["modes"])
-    print(
-        f"{config.name}: {data['sim_time_s']:.1f} s simulated in {data['wall_time_s']:.1f} s "
-        f"(real-time factor {data['real_time_factor']:.1f}), {data['ticks']} ticks, "
-        f"{data['task_cycles']} task cycles; modes: {modes}"
-    )
-    if args.save is not None:
-        print(f"recording: {args.save} (open it with: rerun {args.save})")
+    report(args, config.name, summary.to_json_dict())
     return 0
 
 

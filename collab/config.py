@@ -25,8 +25,10 @@ from collab.sim.settings import (
     CameraConfig,
     ContactConfig,
     HumanConfig,
+    MicrophoneConfig,
     SceneConfig,
     TrackerConfig,
+    UtteranceConfig,
 )
 from perception.errors import CollabError
 
@@ -153,6 +155,7 @@ class CollaborationConfig:
     allowed_radius_m: float = 0.15  # [m] when contact is allowed, the hand's pixels within this
     human_lost_s: float = 1.0  # [s] untracked this long in collaboration: human_lost
     gestures: bool = True  # recognise gestures (off: only voice and scripted events drive it)
+    reaching_m: float = 0.3  # [m] a hand this near the tool reaches for it: no pointing gestures
     contact_calibration: str = ""  # thresholds file; "" the one shipped with the robot model
     # collaboration starts only with a person this near the base, facing the robot this squarely,
     # tracked this recently (the guard person_ready)
@@ -190,6 +193,20 @@ class ScriptedContactConfig:
             len(self.point_link_m) == 3 and len(self.force_world_n) == 3,
             "contact point and force need 3 numbers",
         )
+
+
+@dataclass(frozen=True, kw_only=True)
+class VoiceConfig:
+    """Voice commands (docs/speech.md): the recognizer the session runs on the microphone."""
+
+    enabled: bool = True  # with a microphone (a scenario with utterances, or a recording's audio)
+    backend: str = "pocketsphinx"  # pocketsphinx (embedded, offline) | vosk
+    vosk_model: str = ""  # vosk: the model directory ("" : VOSK_MODEL_PATH)
+    vocabulary: str = ""  # a vocabulary TOML ("" : speech/commands.toml)
+
+    def __post_init__(self) -> None:
+        backends = ("pocketsphinx", "vosk")
+        _check(self.backend in backends, f"voice backend {self.backend!r}: valid: {backends}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -255,6 +272,9 @@ class SessionConfig:
     contactless: ContactlessConfig = field(default_factory=ContactlessConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    voice: VoiceConfig = field(default_factory=VoiceConfig)
+    microphone: MicrophoneConfig = field(default_factory=MicrophoneConfig)
+    speech: tuple[UtteranceConfig, ...] = ()  # what the simulated person says, and when
     events: tuple[ScriptedEvent, ...] = ()
     contacts: tuple[ScriptedContactConfig, ...] = ()
     faults: tuple[ScriptedFaultConfig, ...] = ()
@@ -288,6 +308,10 @@ class SessionConfig:
 # --- loading ------------------------------------------------------------------------------------
 
 
+#: What `collab run` plays without a scenario: the whole product in one session.
+DEFAULT_SCENARIO = "demo"
+
+
 def scenario_names() -> list[str]:
     """Names of the scenarios shipped with collab."""
     folder = resources.files("collab.scenarios")
@@ -299,7 +323,7 @@ def scenario_names() -> list[str]:
 def scenario_path(name_or_path: str | None) -> Path:
     """The file of a shipped scenario's name, or the given path; None means the default."""
     if name_or_path is None:
-        name_or_path = "default"
+        name_or_path = DEFAULT_SCENARIO
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists():
         if not candidate.is_file():
@@ -325,12 +349,15 @@ def load_session_config(name_or_path: str | None = None) -> SessionConfig:
     except tomllib.TOMLDecodeError as exc:
         raise CollabError(f"{path}: not valid TOML ({exc})") from exc
     config = from_mapping(SessionConfig, data, where=str(path))
+    # Files a scenario names are found beside it.
     track = config.human.track
     if track and not Path(track).is_absolute():
-        # A track named in a scenario file is found beside the file.
         human = dataclasses.replace(config.human, track=str((path.parent / track).resolve()))
         config = dataclasses.replace(config, human=human)
-    return config
+    speech = tuple(
+        dataclasses.replace(u, wav=str((path.parent / u.wav).resolve())) for u in config.speech
+    )
+    return dataclasses.replace(config, speech=speech)
 
 
 T = typing.TypeVar("T")

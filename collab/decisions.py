@@ -10,6 +10,8 @@
 - In physical collaboration, hand guiding's `released` is contact_released.
 - In the reflex, the reflex's `done` is reflex_done.
 - In collaboration, a person untracked for human_lost_s is human_lost.
+- A gesture made with a hand held out (point, handover, wave) while a hand is within
+  reaching_m of the tool is the person reaching for the robot, not a command.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from collab.perception_stack import PerceptionStack
 FloatArray = np.ndarray
 
 COLLABORATING = (Mode.CONTACTLESS, Mode.PHYSICAL)
+REACHING_GESTURES = ("point", "handover", "wave")  # made with a hand held out
 
 
 class Decisions:
@@ -58,6 +61,20 @@ class Decisions:
                     Event(name="human_lost", source="perception", t=t, data={"last_seen_s": seen})
                 )
         return out
+
+    def ignore_gesture(self, gesture: str, percepts: Percepts) -> str | None:
+        """Why a gesture is no command now, or None: a hand at the robot is reaching for it
+        (taking, guiding), not pointing or holding out for a handover."""
+        person = percepts.person
+        if gesture not in REACHING_GESTURES or person is None:
+            return None
+        tool = percepts.tool_pose[:3, 3]
+        near = min(
+            float(np.linalg.norm(hand - tool)) for hand in (person.hand_m, person.other_hand_m)
+        )
+        if near < self.collaboration.reaching_m:
+            return f"a hand is at the robot ({near:.2f} m from the tool): reaching, not a gesture"
+        return None
 
     def classify(
         self, mode: Mode, percepts: Percepts, stack: PerceptionStack

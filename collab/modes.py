@@ -207,6 +207,8 @@ class ModeMachine:
             raise ValueError(f"unknown event {event.name!r}; events: {', '.join(EVENTS)}")
         before = len(self._changes)
         self._guard_read = {}
+        if not any(event.name == t.event and self.state in t.sources for t in TRANSITIONS):
+            return None  # not an event of this mode: nothing to ask the machine
         self.trigger(event.name, event=event, percepts=percepts)  # type: ignore[attr-defined]
         if len(self._changes) > before:
             return self._changes[-1]

@@ -131,6 +131,14 @@ class RecordingWriter:
         self._next_flush_t: float | None = None
         self._closed = False
 
+    def set_config(self, config: Mapping[str, Any]) -> None:
+        """Replace the config session.toml keeps (rewritten at once, atomically)."""
+        self._check_open()
+        if "recording" in config:
+            raise CollabError("a session config cannot have a 'recording' section")
+        self._config_toml = dumps_toml(config)
+        self._write_session_toml()
+
     # --- streams ------------------------------------------------------------------------------
 
     def skeleton(self, tick: int, skeleton: Skeleton) -> None:
@@ -223,8 +231,8 @@ class RecordingWriter:
         if self._events is None:
             self._start("events")
             self._events = CsvStream(self.directory / EVENTS_CSV, columns=EVENTS_COLUMNS)
+        # ground truth is often known ahead (a scenario's script): it does not move the clock
         self._events.write_row([number(t), kind, label, encode_data(data)])
-        self._clock(t)
 
     def timeline(
         self, t: float, tick: int, kind: str, text: str, data: Mapping[str, Any] | None = None

@@ -5,6 +5,7 @@ The only place that knows the rates. One tick is one control cycle (1 kHz by def
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -27,9 +28,11 @@ from behaviours.reflex import Reflex
 from collab.config import SessionConfig
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
-from collab.fusion import Command, Fusion
+from collab.fusion import Command, Fusion, VoiceInput
 from collab.modes import Event, GuardConfig, Mode, ModeChange, ModeMachine
 from collab.perception_stack import PerceptionStack
+from collab.recording import Recording
+from collab.replay_source import ReplaySource
 from collab.sim.cell import SimulatedCell, build_cell
 from collab.sim.contacts import ScriptedContact, ScriptedContacts
 from collab.sim.scene import static_scene
@@ -44,6 +47,8 @@ from perception.gestures import GestureEvent, GestureRecognizer
 from perception.models import MODELS_DIR
 from perception.render import render_depth
 from perception.robot import RobotModel
+from speech.recognizers import Recognizer, VoiceEvent, make_recognizer
+from speech.vocabulary import load_vocabulary
 
 FloatArray = np.ndarray
 
@@ -77,7 +82,11 @@ class Logger(Protocol):
 
     def log_gesture(self, tick: int, event: GestureEvent) -> None: ...
 
-    def close(self) -> None: ...
+    def log_voice(self, tick: int, event: VoiceEvent) -> None: ...
+
+    def close(self, summary: Summary | None = None) -> None:
+        """The end: the summary once the run is over (None when it ended on an exception)."""
+        ...
 
 
 class NullLogger:
@@ -98,8 +107,52 @@ class NullLogger:
     def log_gesture(self, tick: int, event: GestureEvent) -> None:
         pass
 
-    def close(self) -> None:
+    def log_voice(self, tick: int, event: VoiceEvent) -> None:
         pass
+
+    def close(self, summary: Summary | None = None) -> None:
+        pass
+
+
+class Loggers:
+    """Several loggers as one: each call goes to each, in order."""
+
+    def __init__(self, *loggers: Logger) -> None:
+        self.loggers = loggers
+
+    def begin(self, session: Session) -> None:
+        for logger in self.loggers:
+            logger.begin(session)
+
+    def log_tick(self, record: TickRecord) -> None:
+        for logger in self.loggers:
+            logger.log_tick(record)
+
+    def log_change(self, change: ModeChange, tick: int) -> None:
+        for logger in self.loggers:
+            logger.log_change(change, tick)
+
+    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
+        for logger in self.loggers:
+            logger.log_text(t, tick, text, level)
+
+    def log_gesture(self, tick: int, event: GestureEvent) -> None:
+        for logger in self.loggers:
+            logger.log_gesture(tick, event)
+
+    def log_voice(self, tick: int, event: VoiceEvent) -> None:
+        for logger in self.loggers:
+            logger.log_voice(tick, event)
+
+    def close(self, summary: Summary | None = None) -> None:
+        errors = []
+        for logger in self.loggers:  # every logger gets to close, whatever the others do
+            try:
+                logger.close(summary)
+            except Exception as exc:
+                errors.append(exc)
+        if errors:
+            raise errors[0]
 
 
 @dataclass(kw_only=True)
@@ -123,6 +176,7 @@ class Summary:
     intended_contact_s: float | None = None  # [s] the collaborating hand on the tool, collaborating
     scripted_contact_s: float = 0.0  # [s] scripted pushes (collab/sim/contacts.py)
     gestures: int = 0
+    utterances: list[dict[str, Any]] = field(default_factory=list)  # heard: t, text, intent
     commands: list[dict[str, Any]] = field(default_factory=list)  # fused: t, name, inputs
     refused: list[dict[str, Any]] = field(default_factory=list)  # events a guard turned down
     faults: list[dict[str, Any]] = field(default_factory=list)  # watchdog changes
@@ -150,6 +204,7 @@ class Session:
         logger: Logger,
         perception: PerceptionStack,
         fusion: Fusion | None = None,
+        speech: Recognizer | None = None,
         watchdogs: Sequence[StreamWatchdog] = (),
         cell: SimulatedCell | None = None,
         scripted_contacts: ScriptedContacts | None = None,
@@ -167,6 +222,7 @@ class Session:
         self.logger = logger
         self.perception = perception
         self.fusion = fusion or Fusion(config.fusion)
+        self.speech = speech
         self.watchdogs = tuple(watchdogs)
         self.cell = cell
         collaboration = config.collaboration
@@ -186,6 +242,7 @@ class Session:
         self._refused: list[dict[str, Any]] = []
         self._faults: list[dict[str, Any]] = []
         self._gestures = 0
+        self._utterances: list[dict[str, Any]] = []
         self._contact_ticks = {"unintended": 0, "intended": 0, "scripted": 0}
 
     def run(self, progress: ProgressCallback | None = None) -> Summary:
@@ -197,18 +254,19 @@ class Session:
         self.logger.begin(self)
         wall_start = time.perf_counter()
         ticks_done = 0
+        summary: Summary | None = None
         try:
             for tick in range(n_ticks):
                 self._tick(tick, tick * period)
                 ticks_done = tick + 1
                 if progress is not None and tick % progress_every == 0:
                     progress(tick / n_ticks)
+            summary = self._summary(ticks_done, time.perf_counter() - wall_start)
         finally:
-            self.logger.close()
-        wall = time.perf_counter() - wall_start
+            self.logger.close(summary)
         if progress is not None:
             progress(1.0)
-        return self._summary(ticks_done, wall)
+        return summary
 
     # --- one tick ------------------------------------------------------------------------------
 
@@ -234,7 +292,15 @@ class Session:
         for gesture in self.perception.gestures:
             self._gestures += 1
             self.logger.log_gesture(tick, gesture)
-            self.fusion.gesture(gesture)
+            why = self.decisions.ignore_gesture(gesture.gesture, percepts)
+            if why is None:
+                self.fusion.gesture(gesture)
+            else:
+                self.logger.log_text(t, tick, f"gesture {gesture.gesture} ignored: {why}")
+        if self.speech is not None:
+            for chunk in observation.audio:
+                for voice in self.speech.accept(chunk):
+                    self._heard(voice, tick)
         commands = self.fusion.update(t)
         self._notes(self.fusion.notes, tick, t)
         events += self._due_events(t)
@@ -282,6 +348,18 @@ class Session:
                 depth=self.perception.depth
                 if self.perception.depth is not previous_depth
                 else None,
+            )
+        )
+
+    def _heard(self, voice: VoiceEvent, tick: int) -> None:
+        self._utterances.append(
+            {"t": round(voice.t_event, 3), "text": voice.text, "intent": voice.intent,
+             "confidence": round(voice.confidence, 3)}
+        )  # fmt: skip
+        self.logger.log_voice(tick, voice)
+        self.fusion.voice(
+            VoiceInput(
+                intent=voice.intent, text=voice.text, confidence=voice.confidence, t=voice.t_end
             )
         )
 
@@ -412,6 +490,7 @@ class Session:
             intended_contact_s=counts["intended"] * period if has_person else None,
             scripted_contact_s=counts["scripted"] * period,
             gestures=self._gestures,
+            utterances=self._utterances,
             commands=self._commands,
             refused=self._refused,
             faults=self._faults,
@@ -451,8 +530,15 @@ def load_robot(model: str) -> RobotModel:
     )
 
 
-def build_simulated_session(config: SessionConfig, *, logger: Logger | None = None) -> Session:
-    """The default: the simulated cell as source and sink."""
+def build_simulated_session(
+    config: SessionConfig, *, logger: Logger | None = None, replay: Recording | None = None
+) -> Session:
+    """The default: the simulated cell as source and sink; with a recording, a replay of it.
+
+    A replay takes the recording's skeletons, audio and (when recorded) depth frames in place of
+    the cell's tracker, microphone and camera; the rest of the cell (the arm, the person's body
+    for contact, the camera when no depth was recorded) is simulated as in the original.
+    """
     rng = np.random.default_rng(config.seed)
     robot = load_robot(config.robot.model)
     q0 = np.radians(np.array(config.robot.q0_deg))
@@ -462,7 +548,22 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
             f"{np.degrees(robot.q_min).round(1).tolist()} .. "
             f"{np.degrees(robot.q_max).round(1).tolist()} deg"
         )
-    cell = build_cell(config, nominal=robot, q0=q0, rng=rng)
+    cell = build_cell(
+        config if replay is None else dataclasses.replace(config, speech=()),
+        nominal=robot, q0=q0, rng=rng,
+    )  # fmt: skip
+    source: Source = cell
+    sink: Sink = cell
+    camera = cell.camera.camera if cell.camera is not None else None
+    skeletons, audio = cell.tracker is not None, cell.microphone is not None
+    if replay is not None:
+        replayed = ReplaySource(recording=replay, cell=cell)
+        source = sink = replayed
+        cell.tracker = None  # the recording's skeletons instead
+        if replayed.recorded_depth:
+            cell.camera = None  # the recording's frames instead
+            camera = replay.camera()
+        skeletons, audio = replayed.has_skeletons, replayed.has_audio
     task = PickAndPlace(
         waypoints=tuple(
             Waypoint(
@@ -494,9 +595,9 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
     }
     safety = SafetyFilter(robot=robot, q0=q0, period_s=config.period_s, config=config.avoidance)
     background = None
-    if cell.camera is not None and config.perception.background == "rendered":
-        k = cell.camera.camera.intrinsics
-        ideal, _ = render_depth(cell.camera.camera, static_scene(config.scene))
+    if camera is not None and config.perception.background == "rendered":
+        k = camera.intrinsics
+        ideal, _ = render_depth(camera, static_scene(config.scene))
         background = BackgroundModel.rendered(
             ideal,
             min_range_m=k.min_range_m,
@@ -514,17 +615,13 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
     perception = PerceptionStack(
         robot=robot, config=config.perception, collaboration=config.collaboration,
         background=background, contact=estimator,
-        camera=cell.camera.camera if cell.camera is not None else None,
-        recognizer=(
-            GestureRecognizer()
-            if cell.tracker is not None and config.collaboration.gestures
-            else None
-        ),
+        camera=camera,
+        recognizer=GestureRecognizer() if skeletons and config.collaboration.gestures else None,
     )  # fmt: skip
     watchdogs = []
-    if cell.camera is not None:
+    if camera is not None:
         watchdogs.append(StreamWatchdog("depth", timeout_s=config.watchdog.depth_timeout_s))
-    if cell.tracker is not None:
+    if skeletons:
         watchdogs.append(StreamWatchdog("skeleton", timeout_s=config.watchdog.skeleton_timeout_s))
     scripted = None
     if config.contacts:
@@ -543,16 +640,25 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
                 for c in config.contacts
             ],
         )
+    speech = None
+    if audio and config.voice.enabled:
+        voice = config.voice
+        speech = make_recognizer(
+            voice.backend,
+            load_vocabulary(Path(voice.vocabulary) if voice.vocabulary else None),
+            vosk_model=Path(voice.vosk_model) if voice.vosk_model else None,
+        )
     return Session(
         config=config,
         robot=robot,
-        source=cell,
-        sink=cell,
+        source=source,
+        sink=sink,
         safety=safety,
         behaviours=behaviours,
         task=task,
         logger=logger or NullLogger(),
         perception=perception,
+        speech=speech,
         watchdogs=watchdogs,
         cell=cell,
         scripted_contacts=scripted,

@@ -13,6 +13,7 @@ from behaviours.command import JointReference
 from perception.camera import DepthFrame
 from perception.robot import JointState
 from perception.skeleton import Skeleton
+from speech.audio import AudioChunk
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -24,6 +25,7 @@ class Observation:
     joints: JointState
     depth: DepthFrame | None = None  # a depth frame, when one arrived at this tick
     skeleton: Skeleton | None = None  # the tracker's skeleton (camera frame), when one arrived
+    audio: tuple[AudioChunk, ...] = ()  # the microphone's 20 ms chunks that ended since the last
 
 
 class Source(Protocol):

@@ -45,8 +45,9 @@ from perception.robot import RobotModel
 from perception.skeleton import BONES, JOINT_NAMES, Skeleton
 
 if TYPE_CHECKING:
-    from collab.session import Session, TickRecord
+    from collab.session import Session, Summary, TickRecord
     from perception.gestures import GestureEvent
+    from speech.recognizers import VoiceEvent
 
 FloatArray = np.ndarray
 
@@ -315,7 +316,10 @@ class RerunLogger:
         self._at(tick, event.t)
         log_gesture_event(self.rec, event)
 
-    def close(self) -> None:
+    def log_voice(self, tick: int, event: VoiceEvent) -> None:
+        log_voice_event(self.rec, event, tick=tick)
+
+    def close(self, summary: Summary | None = None) -> None:
         if self._closed:
             return
         self._closed = True

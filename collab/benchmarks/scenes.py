@@ -48,7 +48,7 @@ class HandNearTool:
 
 
 def hand_near_tool(seed: int = 0) -> HandNearTool:
-    config = load_session_config("default")
+    config = load_session_config("coexistence")
     robot = RobotModel.default()
     q = np.radians(np.array(config.robot.q0_deg))
     cell = build_cell(config, nominal=robot, q0=q, rng=np.random.default_rng(seed))

@@ -40,7 +40,7 @@ class Scenario:
 
 
 def base_config() -> SessionConfig:
-    config = load_session_config("default")
+    config = load_session_config("coexistence")
     return dataclasses.replace(config, duration_s=DURATION_S, human=HumanConfig(enabled=False))
 
 

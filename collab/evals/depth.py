@@ -123,7 +123,7 @@ def scenario_cases(seed: int) -> Cases:
                 rho=self.session.config.perception.rho_m,
             )
 
-    config = load_session_config("default").with_overrides(seed=seed)
+    config = load_session_config("coexistence").with_overrides(seed=seed)
     build_simulated_session(config, logger=Collector()).run()
     return cases
 

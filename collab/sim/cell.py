@@ -19,6 +19,7 @@ from collab.sim.body import PART_NAMES
 from collab.sim.contact_physics import body_contacts, reach_gap
 from collab.sim.controller import ComputedTorqueController
 from collab.sim.depth_camera import SimulatedDepthCamera
+from collab.sim.microphone import SimulatedMicrophone
 from collab.sim.person import Person, build_person
 from collab.sim.scene import PERSON, ROBOT, scene_camera, static_scene
 from collab.sim.tracker import SimulatedSkeletonTracker
@@ -47,6 +48,7 @@ class SimulatedCell:
         person: Person | None = None,
         camera: SimulatedDepthCamera | None = None,
         tracker: SimulatedSkeletonTracker | None = None,
+        microphone: SimulatedMicrophone | None = None,
         config: SessionConfig | None = None,
     ) -> None:
         self.arm = arm
@@ -54,6 +56,7 @@ class SimulatedCell:
         self.person = person
         self.camera = camera
         self.tracker = tracker
+        self.microphone = microphone
         config = config or SessionConfig()
         self.period_s = arm.period_s
         self.camera_period_s = 1.0 / config.camera.rate_hz
@@ -141,7 +144,10 @@ class SimulatedCell:
         if self.tracker is not None and skeleton_due and not self.silent("skeleton", t):
             ideal, labels = (self.camera.ideal, self.camera.labels) if self.camera else (None, None)
             skeleton = self.tracker.observe(t, None if person is None else person[0], ideal, labels)
-        return Observation(t=t, tick=tick, joints=joints, depth=depth, skeleton=skeleton)
+        audio = self.microphone.read(t) if self.microphone is not None else ()
+        return Observation(
+            t=t, tick=tick, joints=joints, depth=depth, skeleton=skeleton, audio=audio
+        )
 
     def moving_primitives(self, person: tuple[FloatArray, FloatArray] | None) -> Primitives:
         caps = self.arm.model.capsules_world(self.arm.q)
@@ -261,6 +267,15 @@ def build_cell(
             tracker = SimulatedSkeletonTracker(
                 camera=view, config=config.tracker, rng=np.random.default_rng(rng.integers(2**63))
             )
+    microphone = None
+    if config.speech:
+        microphone = SimulatedMicrophone(
+            utterances=config.speech,
+            duration_s=config.duration_s,
+            config=config.microphone,
+            rng=np.random.default_rng(rng.integers(2**63)),
+        )
     return SimulatedCell(
-        arm=arm, controller=controller, person=person, camera=camera, tracker=tracker, config=config
-    )
+        arm=arm, controller=controller, person=person, camera=camera, tracker=tracker,
+        microphone=microphone, config=config,
+    )  # fmt: skip

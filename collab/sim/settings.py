@@ -143,3 +143,27 @@ class ContactConfig:
             "contact stiffness > 0, damping >= 0",
         )
         require(10 <= self.body_rate_hz <= 1000, "contact body_rate_hz must be in [10, 1000] [Hz]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class UtteranceConfig:
+    """Something the person says: a WAV file played into the cell's microphone at a time."""
+
+    at_s: float  # [s] when the recording starts
+    wav: str  # a WAV file (any rate or channels; converted); relative: beside the scenario file
+    gain_db: float = 0.0  # [dB]
+
+    def __post_init__(self) -> None:
+        require(self.at_s >= 0, f"utterance {self.wav}: at_s must be >= 0 [s]")
+        require(bool(self.wav), "an utterance needs a wav file")
+        require(math.isfinite(self.gain_db), "utterance gain_db must be finite [dB]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MicrophoneConfig:
+    """The cell's simulated microphone: what the person says, over a steady background noise."""
+
+    noise_dbfs: float = -55.0  # [dBFS] RMS of the background noise (fans, the robot's drives)
+
+    def __post_init__(self) -> None:
+        require(-120.0 <= self.noise_dbfs <= -10.0, "microphone noise_dbfs must be in [-120, -10]")

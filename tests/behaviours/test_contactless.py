@@ -83,7 +83,6 @@ def test_point_hovers_above_the_target_at_the_safe_speed(robot: RobotModel) -> N
 
 def test_handover_offers_in_front_of_the_hand_and_retracts_once_taken(robot: RobotModel) -> None:
     loop = Loop(robot)
-    home = loop.tool.copy()
     hand = (0.75, -0.1, 0.3)
     loop.person = person(hand)
     loop.command("handover")
@@ -96,7 +95,7 @@ def test_handover_offers_in_front_of_the_hand_and_retracts_once_taken(robot: Rob
     loop.run(0.4)
     assert loop.behaviour.state is State.RELEASING  # the gripper opens before the tool moves
     loop.run(4.0)
-    np.testing.assert_allclose(loop.tool, home, atol=0.012)
+    np.testing.assert_allclose(loop.tool, ContactlessConfig().ready_m, atol=0.012)
     assert loop.behaviour.state is State.IDLE
     events = loop.behaviour.events
     assert events.index("offering the object at the hand") < events.index("released the object")

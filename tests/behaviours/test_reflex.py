@@ -126,3 +126,15 @@ def test_a_joint_velocity_survives_the_safety_filter_as_it_is(robot: RobotModel)
         reference = safety.reference
         safety.update(joint_velocity_command(robot.tool_jacobian(reference.q), reference.q, wanted))
     np.testing.assert_allclose(safety.last_target_velocity, wanted, atol=1e-9)
+
+
+def test_done_once_settled_even_if_something_else_keeps_the_arm_moving(robot: RobotModel) -> None:
+    """The safety filter's repulsion from a person may keep the reference moving after the hold:
+    the reflex is still done settle_s after its hold began."""
+    reflex = Reflex(robot=robot, settle_s=0.5)
+    moving = JointReference(q=Q0, dq=np.full(7, 0.01), ddq=np.zeros(7))
+    reflex.initialise(percepts(robot, 1.0, moving, None))  # nothing to yield to: holds at once
+    reflex.update(percepts(robot, 1.2, moving, None))
+    assert not reflex.done
+    reflex.update(percepts(robot, 1.5, moving, None))
+    assert reflex.done

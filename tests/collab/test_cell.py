@@ -52,7 +52,7 @@ class Keep(NullLogger):
 def default_run() -> tuple[dict, Keep, Session]:
     """The default scenario without avoidance: the cell as it is, person and robot meeting."""
     keep = Keep()
-    base = load_session_config("default")
+    base = load_session_config("coexistence")
     config = dataclasses.replace(base, avoidance=dataclasses.replace(base.avoidance, method="none"))
     session = build_simulated_session(config, logger=keep)
     return session.run().to_json_dict(), keep, session
@@ -95,7 +95,7 @@ def test_true_distances_agree_with_coal(default_run: tuple[dict, Keep, Session])
 
 
 def test_the_same_seed_gives_the_same_run_with_a_person() -> None:
-    config = dataclasses.replace(load_session_config("default"), duration_s=9.0)
+    config = dataclasses.replace(load_session_config("coexistence"), duration_s=9.0)
     a = build_simulated_session(config).run().to_json_dict()
     b = build_simulated_session(config).run().to_json_dict()
     for key in ("wall_time_s", "real_time_factor"):

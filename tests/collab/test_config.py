@@ -18,7 +18,7 @@ def test_every_shipped_scenario_loads(name: str) -> None:
 
 
 def test_no_scenario_means_the_default() -> None:
-    assert load_session_config(None).name == "default"
+    assert load_session_config(None).name == "demo"
 
 
 def test_an_unknown_key_lists_the_valid_ones(tmp_path: Path) -> None:
@@ -53,7 +53,7 @@ def test_waypoints_are_read_as_a_list_of_tables(tmp_path: Path) -> None:
 
 
 def test_an_unknown_scenario_name_lists_the_shipped_ones() -> None:
-    with pytest.raises(CollabError, match=r"no scenario named 'nope'; shipped: .*default"):
+    with pytest.raises(CollabError, match=r"no scenario named 'nope'; shipped: .*demo"):
         load_session_config("nope")
 
 

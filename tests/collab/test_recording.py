@@ -42,7 +42,7 @@ write_tick = DATA["write_tick"]
 
 
 def scenario() -> dict[str, Any]:
-    text = resources.files("collab.scenarios").joinpath("default.toml").read_text()
+    text = resources.files("collab.scenarios").joinpath("demo.toml").read_text()
     return tomllib.loads(text)
 
 

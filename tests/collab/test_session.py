@@ -85,7 +85,7 @@ def test_an_event_the_mode_ignores_is_not_a_transition() -> None:
 
 
 def test_the_default_scenario_has_no_collision_with_avoidance_on() -> None:
-    summary = build_simulated_session(load_session_config("default")).run().to_json_dict()
+    summary = build_simulated_session(load_session_config("coexistence")).run().to_json_dict()
     assert summary["collisions"] == 0
     assert summary["min_true_distance_m"] > 0.05
     assert summary["task_progress"] >= 1.0
