@@ -11,6 +11,8 @@ Commands (from collab/fusion.py, through the session):
 - `follow`: the tool keeps follow_distance_m from the hand, on the line from the hand to the tool;
 - `nudge(direction)`: the goal moves by nudge_m: left/right in the person's frame (their left as
   they face the robot; +y of W when nobody is tracked), up/down along z of W;
+- `ready`: the tool goes to the ready pose (ready_m) and waits (the session asks for it when
+  collaboration starts, so the person knows where the robot will be);
 - `idle`: stay.
 Every goal is clamped into the workspace box. The tool cruises at speed_m_s and slows within
 slow_radius_m of a goal (behaviours/approach.py), turning to point down; without a goal (idle,
@@ -32,7 +34,7 @@ from behaviours.percepts import Percepts
 
 FloatArray = np.ndarray
 
-COMMANDS = ("point", "place", "handover", "follow", "nudge", "taken", "idle")
+COMMANDS = ("point", "place", "handover", "follow", "nudge", "taken", "ready", "idle")
 DIRECTIONS = ("left", "right", "up", "down")
 
 
@@ -48,7 +50,7 @@ class ContactlessConfig:
     follow_distance_m: float = 0.3  # [m] from the hand while following
     nudge_m: float = 0.05  # [m] one voice step
     release_s: float = 0.5  # [s] the gripper opening, before the tool moves away
-    ready_m: tuple[float, float, float] = (0.55, 0.0, 0.35)  # [m] where a handover retracts to
+    ready_m: tuple[float, float, float] = (0.45, 0.0, 0.4)  # [m] where a handover retracts to
     workspace_min_m: tuple[float, float, float] = (0.15, -0.6, 0.05)  # [m] box of goals, in W
     workspace_max_m: tuple[float, float, float] = (0.8, 0.6, 0.7)  # [m]
     orientation_gain_1_s: float = 2.0  # [1/s]
@@ -143,6 +145,8 @@ class Contactless:
             return
         if name == "idle":
             self._go(State.IDLE, None, percepts.t)
+        elif name == "ready":
+            self._go(State.GOING, self._home, percepts.t)
         elif name in ("point", "place"):
             assert command.target_m is not None
             target = np.array(command.target_m, dtype=float)
@@ -154,7 +158,8 @@ class Contactless:
                 self.events.append("handover: nobody tracked, staying")
                 return
             if not self.holding:
-                self.events.append("handover: holding nothing")
+                self.events.append("handover: holding nothing, staying")
+                return
             self._go(State.HANDING_OVER, self._handover_pose(percepts), percepts.t)
         elif name == "follow":
             if percepts.person is None:

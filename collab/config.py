@@ -155,7 +155,7 @@ class CollaborationConfig:
     allowed_radius_m: float = 0.15  # [m] when contact is allowed, the hand's pixels within this
     human_lost_s: float = 1.0  # [s] untracked this long in collaboration: human_lost
     gestures: bool = True  # recognise gestures (off: only voice and scripted events drive it)
-    reaching_m: float = 0.3  # [m] a hand this near the tool reaches for it: no pointing gestures
+    reaching_m: float = 0.2  # [m] a hand this near the tool reaches for it: no pointing gestures
     contact_calibration: str = ""  # thresholds file; "" the one shipped with the robot model
     # collaboration starts only with a person this near the base, facing the robot this squarely,
     # tracked this recently (the guard person_ready)

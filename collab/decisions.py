@@ -2,11 +2,14 @@
 
 - A contact's onset (the estimator's detection rising) is intentional when contact is allowed
   (contactless or physical collaboration), it is on one of the tool links, and the collaborating
-  hand is at it (within hand_radius_m of the contact point, or of the tool when the point is not
-  known); any other contact is accidental. Both carry what the decision read.
+  hand is at it (within hand_radius_m of the contact point or of the tool); any other contact
+  is accidental. Both carry what the decision read.
 - An intentional contact while the contactless behaviour offers an object at the hand is not
   the start of physical collaboration but the person taking the object: `taken`, a contactless
   command.
+- In physical collaboration, a contact that begins again while the collaborating hand is at the
+  tool is the guiding hand (a hand pushing a compliant robot loses and regains contact as the
+  robot gives way, and isolation at such an onset is unreliable): no new event.
 - In physical collaboration, hand guiding's `released` is contact_released.
 - In the reflex, the reflex's `done` is reflex_done.
 - In collaboration, a person untracked for human_lost_s is human_lost.
@@ -36,6 +39,7 @@ class Decisions:
     def __init__(self, *, collaboration: CollaborationConfig) -> None:
         self.collaboration = collaboration
         self._was_detected = False
+        self.notes: list[str] = []  # what was decided without an event, since last emptied
 
     def events(
         self, mode: Mode, percepts: Percepts, stack: PerceptionStack, behaviour: Behaviour
@@ -45,10 +49,14 @@ class Decisions:
         contact = percepts.contact
         detected = contact is not None and contact.detected
         if detected and not self._was_detected:
-            name, data = self.classify(mode, percepts, stack)
-            if name == "contact_intentional" and getattr(behaviour, "awaiting_take", False):
-                name = "taken"  # the hand took the object the robot offered
-            out.append(Event(name=name, source="contact", t=t, data=data))
+            guiding = self._hand_at_tool(percepts)
+            if mode is Mode.PHYSICAL and guiding is not None:
+                self.notes.append(f"contact again while guiding (the hand {guiding:.2f} m away)")
+            else:
+                name, data = self.classify(mode, percepts, stack)
+                if name == "contact_intentional" and getattr(behaviour, "awaiting_take", False):
+                    name = "taken"  # the hand took the object the robot offered
+                out.append(Event(name=name, source="contact", t=t, data=data))
         self._was_detected = detected
         if mode is Mode.PHYSICAL and getattr(behaviour, "released", False):
             out.append(Event(name="contact_released", source="contact", t=t))
@@ -76,14 +84,30 @@ class Decisions:
             return f"a hand is at the robot ({near:.2f} m from the tool): reaching, not a gesture"
         return None
 
+    def _hand_at_tool(self, percepts: Percepts) -> float | None:
+        """[m] the collaborating hand's distance to the tool, when within hand_radius_m."""
+        person = percepts.person
+        if person is None:
+            return None
+        distance = float(np.linalg.norm(person.hand_m - percepts.tool_pose[:3, 3]))
+        return distance if distance <= self.collaboration.hand_radius_m else None
+
     def classify(
         self, mode: Mode, percepts: Percepts, stack: PerceptionStack
     ) -> tuple[str, dict[str, Any]]:
         contact = percepts.contact
         assert contact is not None
         hand = stack.hand()
-        where = contact.point if contact.point is not None else percepts.tool_pose[:3, 3]
-        hand_distance = float(np.linalg.norm(hand - where)) if hand is not None else None
+        # at the contact point, or at the tool (the point from the residual's line of action is
+        # only an estimate at the onset)
+        places = [percepts.tool_pose[:3, 3]]
+        if contact.point is not None:
+            places.append(np.asarray(contact.point))
+        hand_distance = (
+            min(float(np.linalg.norm(hand - place)) for place in places)
+            if hand is not None
+            else None
+        )
         data: dict[str, Any] = {
             "mode": mode.value,
             "link": contact.link,

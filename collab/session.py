@@ -305,6 +305,7 @@ class Session:
         self._notes(self.fusion.notes, tick, t)
         events += self._due_events(t)
         events += self.decisions.events(mode, percepts, self.perception, self._behaviour)
+        self._notes(self.decisions.notes, tick, t)
         behaviour_commands: list[Command] = []
         for command in commands:
             self._commands.append(
@@ -379,6 +380,8 @@ class Session:
             self._behaviour.terminate()
             self._behaviour = self.behaviours[change.mode]
             self._behaviour.initialise(percepts)
+            if change.event == "start_collaboration" and isinstance(self._behaviour, Contactless):
+                self._behaviour.command(ContactlessCommand(name="ready"), percepts)
         elif len(self.machine.refused) > refused:
             _, read = self.machine.refused[-1]
             plain = {k: _plain(v) for k, v in read.items()}

@@ -47,7 +47,10 @@ class ContactEstimator:
       that free motion never crosses them). It ends when every |r_i| is back within its
       threshold and the contact's part of the residual, max_i |r_i - baseline_i| / threshold_i,
       has fallen to release_fraction of its peak (or to release_floor): a small contact that
-      lifts the residual just over a threshold is not let go while it lasts.
+      lifts the residual just over a threshold is not let go while it lasts. It also ends once
+      every |r_i| has stayed within its threshold for quiet_release_s: the baseline is the
+      model error where the contact began, and a contact that moved the robot (hand guiding)
+      leaves it stale, which must not hold a detection for ever (and blind the next onset).
     - Baseline: the model error in r changes slowly with the configuration, so at the onset
       the residual of baseline_lag_s earlier (still free of the contact) is kept and the
       contact is estimated from r_c = r - baseline. A lag of 0 s turns this off.
@@ -70,6 +73,7 @@ class ContactEstimator:
         isolation_fraction: float = 0.25,  # [-] of each threshold
         release_fraction: float = 0.3,  # [-] of the contact's peak
         release_floor: float = 0.25,  # [-] of each threshold
+        quiet_release_s: float = 0.3,  # [s]
         min_singular_m: float = 0.03,  # [m]
         locate_period_s: float = 0.01,  # [s]
     ) -> None:
@@ -86,6 +90,10 @@ class ContactEstimator:
         self.isolation_fraction = isolation_fraction
         self.release_fraction = release_fraction
         self.release_floor = release_floor
+        self.quiet_release_s = quiet_release_s
+        self._quiet_since: float | None = None  # [s] every |r_i| within its threshold since
+        self._t = 0.0  # [s] of the last update
+        self._period_s = period_s
         self.min_singular_m = min_singular_m
         self.residual = MomentumResidual(
             robot=robot,
@@ -112,12 +120,19 @@ class ContactEstimator:
         self._history.clear()
         self._detected = False
         self._located = None
+        self._quiet_since = None
 
     def update(self, joints: JointState, location: ContactLocation | None = None) -> ContactPercept:
         r = np.array(self.residual.update(joints))
         self._history.append(r)
+        self._t += self._period_s
         thresholds = self.thresholds
-        if not self._detected and np.any(np.abs(r) > thresholds):
+        within = bool(np.all(np.abs(r) <= thresholds))
+        if not within:
+            self._quiet_since = None
+        elif self._quiet_since is None:
+            self._quiet_since = self._t
+        if not self._detected and not within:
             self._detected = True
             self._baseline = self._history[0] if len(self._history) > 1 else np.zeros_like(r)
             self._peak = 0.0
@@ -127,7 +142,10 @@ class ContactEstimator:
             level = float(np.max(np.abs(r - self._baseline) / thresholds))
             self._peak = max(self._peak, level)
             settled = level <= max(self.release_floor, self.release_fraction * self._peak)
-            if settled and np.all(np.abs(r) <= thresholds):
+            quiet = self._quiet_since is not None and (
+                self._t - self._quiet_since >= self.quiet_release_s - 1e-9
+            )
+            if within and (settled or quiet):
                 self._detected = False
         r.setflags(write=False)
         if not self._detected:

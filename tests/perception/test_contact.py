@@ -105,3 +105,32 @@ def test_a_calibration_for_another_robot_is_refused(robot: RobotModel) -> None:
         CollabError, match="calibration for two_link has 2 joints; this robot has 7"
     ):
         ContactEstimator(robot=robot, calibration=other, period_s=0.001)
+
+
+def test_a_stale_baseline_does_not_hold_a_detection_for_ever(robot: RobotModel, loop: Loop) -> None:
+    """Model error where a contact began (-0.4 of the threshold on joint 4) and another where it
+    ended (+0.5: the robot was moved): the residual is back within its thresholds but 0.9 of a
+    threshold from the baseline. The detection still ends, quiet_release_s later, so that the
+    next contact is an onset of its own."""
+    joint = 3
+
+    def external(t: float, q: np.ndarray) -> np.ndarray:
+        tau = np.zeros(7)
+        tau[joint] = -0.02 if t < ON else (0.08 if t < OFF else 0.025)  # [Nm]
+        return tau
+
+    estimator = ContactEstimator(
+        robot=robot, calibration=CALIBRATION, period_s=0.001, quiet_release_s=0.3
+    )
+    seen = [
+        (sample.t, estimator.update(sample.joints))
+        for sample in loop(robot, seconds=0.9, external=external)
+    ]
+    detected = [t for t, percept in seen if percept.detected]
+    assert ON < detected[0] < ON + 0.01
+    assert OFF + 0.3 <= detected[-1] < OFF + 0.36  # released once quiet for 0.3 s
+    stuck = ContactEstimator(
+        robot=robot, calibration=CALIBRATION, period_s=0.001, quiet_release_s=10.0
+    )
+    held = [stuck.update(s.joints).detected for s in loop(robot, seconds=0.9, external=external)]
+    assert held[-1]  # without the quiet release the stale baseline holds it
