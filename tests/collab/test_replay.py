@@ -1,0 +1,94 @@
+"""Record -> replay: a recorded simulated session replays to the same timeline, replaying twice
+gives the same timeline, recorded depth frames replace the camera, and the recorded skeletons
+(not the simulator's) are what the replay perceives."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from collab.cli import main
+from collab.config import load_session_config
+from collab.recording import Recording, compare_timelines, load_timeline
+from collab.replay import replay_config
+from collab.session import build_simulated_session
+
+DURATION_S = "16"  # [s] of the demo: walking in, the start gesture, pointing, "hand over", taking
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("replay") / "demo"
+    assert main(["run", "--duration", DURATION_S, "--record", str(folder), "--quiet"]) == 0
+    return folder
+
+
+@pytest.fixture(scope="module")
+def replayed(recorded: Path) -> list[Path]:
+    folders = [recorded.parent / "replay-1", recorded.parent / "replay-2"]
+    for folder in folders:
+        assert main(["replay", str(recorded), "--record", str(folder), "--quiet"]) == 0
+    return folders
+
+
+def test_a_recorded_session_replays_to_its_own_timeline(
+    recorded: Path, replayed: list[Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    original = load_timeline(recorded / "timeline.csv")
+    kinds = {entry.kind for entry in original}
+    assert {"mode", "gesture", "voice", "contactless"} <= kinds  # a timeline worth comparing
+    assert compare_timelines(original, load_timeline(replayed[0] / "timeline.csv")) == []
+    assert main(["replay", str(recorded), "--quiet"]) == 0
+    assert "timeline reproduced" in capsys.readouterr().out
+
+
+def test_replaying_twice_gives_the_same_timeline(replayed: list[Path]) -> None:
+    first, second = (load_timeline(folder / "timeline.csv") for folder in replayed)
+    assert first == second and compare_timelines(first, second) == []
+
+
+def test_the_replay_perceives_the_recorded_skeletons(recorded: Path, tmp_path: Path) -> None:
+    """With the recording's skeleton stream cut after 3 s, nobody is seen making the start
+    gesture: the replay's timeline differs (and says so), though the simulated person in the
+    cell still makes it."""
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    for path in recorded.iterdir():
+        (cut / path.name).write_bytes(path.read_bytes())
+    ticks = (recorded / "skeleton_ticks.csv").read_text().splitlines()
+    rows = (recorded / "skeleton.csv").read_text().splitlines()
+    keep = sum(1 for line in ticks[1:] if float(line.split(",")[1]) < 3.0)
+    (cut / "skeleton_ticks.csv").write_text("\n".join(ticks[: keep + 1]) + "\n")
+    (cut / "skeleton.csv").write_text("\n".join(rows[:keep]) + "\n")
+    (cut / "summary.json").unlink()  # a cut recording is an incomplete one
+    assert main(["replay", str(cut), "--quiet", "--record", str(tmp_path / "again")]) == 1
+    modes = [e.text for e in load_timeline(tmp_path / "again" / "timeline.csv") if e.kind == "mode"]
+    assert not any("contactless" in text for text in modes)
+
+
+def test_recorded_depth_frames_replace_the_camera(tmp_path: Path) -> None:
+    folder = tmp_path / "with-depth"
+    argv = ["run", "coexistence", "--duration", "2", "--record", str(folder), "--record-depth"]
+    assert main([*argv, "--quiet"]) == 0
+    recording = Recording.open(folder)
+    assert len(recording.depth_ticks) == 60  # 30 Hz for 2 s
+    session = build_simulated_session(replay_config(recording), replay=recording)
+    assert session.cell is not None and session.cell.camera is None  # no frames rendered
+    summary = session.run().to_json_dict()
+    assert summary["ticks"] == 2000
+    assert main(["replay", str(folder), "--quiet"]) == 0
+
+
+def test_a_folder_that_is_no_recording_is_a_clear_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["replay", str(tmp_path)]) == 2
+    assert "session.toml" in capsys.readouterr().err
+
+
+def test_the_replay_config_is_the_recorded_one(recorded: Path) -> None:
+    config = replay_config(Recording.open(recorded))
+    demo = load_session_config(None)
+    assert config.human == demo.human and config.contacts == demo.contacts
+    assert [Path(u.wav).name for u in config.speech] == [Path(u.wav).name for u in demo.speech]
