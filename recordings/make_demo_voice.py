@@ -16,7 +16,7 @@ sys.path.insert(0, str(HERE / "speech"))
 from make_corpus import label_of, synthesize  # noqa: E402
 
 VOICE = ("festival", "kal_diphone", 0, 0)
-PHRASES = ("hand over", "stop", "resume", "release", "start collaboration", "follow me")
+PHRASES = ("hand over", "stop now", "resume", "release", "start collaboration", "follow me")
 OUT = HERE.parent / "collab" / "scenarios" / "voice"
 
 
