@@ -18,7 +18,6 @@ which the gesture recognizer reads a Kinect recording when no calibration to the
 from __future__ import annotations
 
 import enum
-import gzip
 import io
 import re
 from collections.abc import Sequence
@@ -28,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from perception.errors import CollabError
+from perception.files import decode_utf8, gunzip, read_bytes
 
 FloatArray = np.ndarray
 
@@ -96,6 +96,7 @@ T_zup_kinect.setflags(write=False)
 TAG_TICKS_PER_US = 49.875  # tagstream ticks per microsecond (MSRC-12)
 KINECT_COLUMNS = 1 + 4 * N_JOINTS  # 81
 RECORDING_COLUMNS = KINECT_COLUMNS + 1 + N_JOINTS  # 102
+MAX_COORDINATE_M = 1000.0  # [m] a joint coordinate beyond this is garbage, not a person
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -180,53 +181,59 @@ class Tag:
 
 
 def _read_text(path: Path) -> str:
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise CollabError(f"cannot read {path}: {exc.strerror}") from exc
+    raw = read_bytes(path)
     if raw[:2] == b"\x1f\x8b":
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError, gzip.BadGzipFile) as exc:
-            raise CollabError(f"{path}: a damaged gzip file ({exc})") from exc
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise CollabError(f"{path}: not a text file (byte {exc.start} is not UTF-8)") from exc
+        raw = gunzip(raw, path)
+    return decode_utf8(raw, path)
+
+
+def _lines(text: str) -> list[tuple[int, str]]:
+    """(line number from 1, text) of the lines that are not blank; LF or CRLF ends a line."""
+    return [(n, line) for n, line in enumerate(text.split("\n"), start=1) if line.strip()]
 
 
 def read_skeleton_csv(path: Path | str) -> SkeletonTrack:
     """A Kinect skeleton CSV (81 columns) or the project's skeleton.csv (102 columns).
 
     Times are the file's timestamps in seconds. In a Kinect CSV a frame whose joints are all zero
-    is untracked and a tracked frame's joints have confidence 1.
+    is untracked and a tracked frame's joints have confidence 1. Every value must be a finite
+    decimal number; a joint coordinate beyond MAX_COORDINATE_M is refused as garbage (a Kinect
+    sees 0.5-4.5 m). Lines end in LF or CRLF; blank lines are skipped (error messages count them).
     """
     path = Path(path)
-    text = _read_text(path)
-    rows = [line.split() for line in text.splitlines() if line.strip()]
-    if not rows:
+    lines = _lines(_read_text(path))
+    if not lines:
         raise CollabError(f"{path}: no skeleton frames (an empty file)")
+    rows = [line.split() for _, line in lines]
     width = len(rows[0]) if len(rows[0]) in (KINECT_COLUMNS, RECORDING_COLUMNS) else KINECT_COLUMNS
     bad = next((i for i, r in enumerate(rows) if len(r) != width), None)
     if bad is not None:
         raise CollabError(
-            f"{path}: line {bad + 1} has {len(rows[bad])} columns; a skeleton CSV has "
+            f"{path}: line {lines[bad][0]} has {len(rows[bad])} columns; a skeleton CSV has "
             f"{KINECT_COLUMNS} (timestamp [us], 20 x (x, y, z, w)) or {RECORDING_COLUMNS} "
             "(that, then tracked and 20 confidences), the same on every line"
         )
     try:
         data = np.array(rows, dtype=float)
-    except ValueError as exc:
-        raise CollabError(f"{path}: a value is not a number ({exc})") from exc
-    if not np.all(np.isfinite(data)):
-        line = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
-        raise CollabError(f"{path}: line {line + 1} holds a value that is not finite")
-    t = data[:, 0] * 1e-6
-    if np.any(np.diff(t) < 0):
-        line = int(np.argmax(np.diff(t) < 0)) + 2
-        raise CollabError(f"{path}: line {line}: timestamps go backwards")
+    except ValueError:
+        data = _numbers(rows, lines, path)  # raises, naming the line and the value
+    finite = np.isfinite(data)
+    if not np.all(finite):
+        i = int(np.argmax(~np.all(finite, axis=1)))
+        raise CollabError(f"{path}: line {lines[i][0]} holds a value that is not finite")
     joints = data[:, 1:KINECT_COLUMNS].reshape(len(data), N_JOINTS, 4)
     positions = joints[:, :, :3].copy()
+    far = np.abs(positions).max(axis=(1, 2)) > MAX_COORDINATE_M
+    if np.any(far):
+        i = int(np.argmax(far))
+        raise CollabError(
+            f"{path}: line {lines[i][0]} has a joint coordinate beyond {MAX_COORDINATE_M:g} m "
+            "(skeleton coordinates are metres)"
+        )
+    t = data[:, 0] * 1e-6
+    if np.any(np.diff(t) < 0):
+        i = int(np.argmax(np.diff(t) < 0)) + 1
+        raise CollabError(f"{path}: line {lines[i][0]}: timestamps go backwards")
     if data.shape[1] == RECORDING_COLUMNS:
         tracked = data[:, KINECT_COLUMNS] > 0.5
         confidence = np.clip(data[:, KINECT_COLUMNS + 1 :], 0.0, 1.0)
@@ -238,18 +245,34 @@ def read_skeleton_csv(path: Path | str) -> SkeletonTrack:
     )
 
 
-_TAG_LINE = re.compile(r"^\s*(\d+)\s*;\s*(G\d+)\s*(.*?)\s*$")
+def _numbers(rows: list[list[str]], lines: list[tuple[int, str]], path: Path) -> FloatArray:
+    """The rows as numbers, or a CollabError naming the first value that is not one."""
+    for (number, _), row in zip(lines, rows, strict=True):
+        for column, value in enumerate(row, start=1):
+            try:
+                float(value)
+            except ValueError:
+                raise CollabError(
+                    f"{path}: line {number}, column {column}: {value[:40]!r} is not a number"
+                ) from None
+    raise CollabError(f"{path}: a value is not a number")  # pragma: no cover - float() agrees
+
+
+_TAG_LINE = re.compile(r"([0-9]{1,18})\s*;\s*(G[0-9]{1,9})(.*)", re.ASCII | re.DOTALL)
 
 
 def read_tagstream(path: Path | str) -> list[Tag]:
-    """The labelled action points of a `.tagstream` file (plain or gzip), in time order."""
+    """The labelled action points of a `.tagstream` file (plain or gzip), in time order.
+
+    A tick is a decimal integer of at most 18 digits (a 64-bit counter); blank lines are skipped.
+    """
     path = Path(path)
-    lines = [line for line in _read_text(path).splitlines() if line.strip()]
-    if not lines or lines[0].strip().replace(" ", "") != "XQPCTick;Tag":
+    lines = _lines(_read_text(path))
+    if not lines or lines[0][1].strip().replace(" ", "") != "XQPCTick;Tag":
         raise CollabError(f"{path}: a tagstream starts with the header 'XQPCTick;Tag'")
     tags = []
-    for number, line in enumerate(lines[1:], start=2):
-        match = _TAG_LINE.match(line)
+    for number, line in lines[1:]:
+        match = _TAG_LINE.fullmatch(line.strip())
         if match is None:
             raise CollabError(f"{path}: line {number} is not '<tick>;G<n> <name>': {line[:80]!r}")
         tick, gesture, name = match.groups()
