@@ -8,7 +8,6 @@ velocity of the point in W, the angular rows the angular velocity in W.
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +18,17 @@ import numpy as np
 import pinocchio as pin
 
 from perception.errors import CollabError
+from perception.files import read_text, read_toml, shown
 from perception.models import LWR4
+from perception.robot_files import (
+    check_model,
+    check_urdf_numbers,
+    entries,
+    floats,
+    number,
+    table,
+    vec3,
+)
 
 FloatArray = np.ndarray
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -67,28 +76,6 @@ class CapsulesWorld:
 def _readonly(values: Any) -> FloatArray:
     array = np.array(values, dtype=float)
     array.setflags(write=False)
-    return array
-
-
-def _vec3(value: Any, where: str) -> tuple[float, float, float]:
-    if not (isinstance(value, list) and len(value) == 3):
-        raise CollabError(f"{where}: expected a list of 3 numbers [m], got {value!r}")
-    try:
-        x, y, z = (float(v) for v in value)
-    except (TypeError, ValueError) as exc:
-        raise CollabError(f"{where}: expected a list of 3 numbers [m], got {value!r}") from exc
-    return (x, y, z)
-
-
-def _floats(value: Any, n: int, where: str) -> FloatArray:
-    if not (isinstance(value, list) and len(value) == n):
-        raise CollabError(f"{where}: expected a list of {n} numbers, got {value!r}")
-    try:
-        array = np.array([float(v) for v in value])
-    except (TypeError, ValueError) as exc:
-        raise CollabError(f"{where}: expected a list of {n} numbers, got {value!r}") from exc
-    if not np.all(np.isfinite(array)) or np.any(array < 0):
-        raise CollabError(f"{where}: expected non-negative finite numbers, got {value!r}")
     return array
 
 
@@ -150,20 +137,25 @@ class RobotModel:
     The body file names the URDF, the tool frame, acceleration and jerk limits, the reflected
     rotor inertias, the control points and the collision capsules (see models/lwr4.toml). The
     public arrays are read-only; the pinocchio workspace is private, so results are copies.
+
+    Both files are checked as they are read (perception/robot_files.py): every number of the URDF
+    finite, every joint one dof with finite limits, lower < upper, velocity and effort > 0; in
+    the body file, numbers are TOML numbers (not strings or booleans), unknown keys are refused,
+    every control point and capsule has a unique name, a radius > 0 and points within
+    MAX_BODY_M of its link; and the mass matrix must be positive definite.
     """
 
     def __init__(self, *, urdf: Path, body: Path) -> None:
         self.urdf_path = Path(urdf)
         self.body_path = Path(body)
-        try:
-            urdf_text = self.urdf_path.read_text()
-        except OSError as exc:
-            raise CollabError(f"cannot read robot URDF {self.urdf_path}: {exc.strerror}") from exc
+        urdf_text = read_text(self.urdf_path, "robot URDF")
+        check_urdf_numbers(urdf_text, str(self.urdf_path))
         try:
             self._model: pin.Model = pin.buildModelFromXML(urdf_text)
-        except (RuntimeError, ValueError) as exc:
+        except Exception as exc:  # the C++ parser's errors arrive as several Python types
             raise CollabError(f"{self.urdf_path}: not a valid URDF ({exc})") from exc
-        body_data = _read_toml(self.body_path)
+        check_model(self._model, str(self.urdf_path))
+        body_data = read_toml(self.body_path, "robot body description")
         self.nq: int = int(self._model.nq)
         self.joint_names: tuple[str, ...] = tuple(self._model.names[1:])
         self._parse_body(body_data)
@@ -173,11 +165,16 @@ class RobotModel:
     def load(cls, body: Path | str) -> RobotModel:
         """Load from a body description whose `urdf` key names the URDF (relative to it)."""
         body = Path(body)
-        data = _read_toml(body)
+        data = read_toml(body, "robot body description")
         urdf = data.get("urdf")
-        if not isinstance(urdf, str):
+        if not (isinstance(urdf, str) and urdf.strip()):
             raise CollabError(f'{body}: needs a key urdf = "<file>.urdf" naming the robot\'s URDF')
-        return cls(urdf=body.parent / urdf, body=body)
+        urdf_path = body.parent / urdf
+        if not urdf_path.is_file():
+            raise CollabError(
+                f"{body}: urdf = {urdf!r}: cannot read robot URDF {shown(urdf_path)}: no such file"
+            )
+        return cls(urdf=urdf_path, body=body)
 
     @classmethod
     def default(cls) -> RobotModel:
@@ -197,21 +194,32 @@ class RobotModel:
         self.q_max = _readonly(model.upperPositionLimit)
         self.dq_max = _readonly(model.velocityLimit)
         self.tau_max = _readonly(model.effortLimit)
-        limits = data.get("limits", {})
+        limits = table(data, "limits", {"acceleration_rad_s2", "jerk_rad_s3"}, where)
         self.ddq_max = _readonly(
-            _floats(
-                limits.get("acceleration_rad_s2"), self.nq, f"{where} [limits] acceleration_rad_s2"
+            floats(
+                limits.get("acceleration_rad_s2"),
+                self.nq,
+                f"{where} [limits] acceleration_rad_s2",
+                urdf=self.urdf_path.name,
             )
         )
         self.dddq_max = _readonly(
-            _floats(limits.get("jerk_rad_s3"), self.nq, f"{where} [limits] jerk_rad_s3")
+            floats(
+                limits.get("jerk_rad_s3"),
+                self.nq,
+                f"{where} [limits] jerk_rad_s3",
+                urdf=self.urdf_path.name,
+            )
         )
         if np.any(self.ddq_max <= 0) or np.any(self.dddq_max <= 0):
             raise CollabError(f"{where}: acceleration and jerk limits must be positive")
-        dynamics = data.get("dynamics", {})
+        dynamics = table(data, "dynamics", {"armature_kg_m2"}, where)
         if "armature_kg_m2" in dynamics:
-            model.armature = _floats(
-                dynamics["armature_kg_m2"], self.nq, f"{where} [dynamics] armature_kg_m2"
+            model.armature = floats(
+                dynamics["armature_kg_m2"],
+                self.nq,
+                f"{where} [dynamics] armature_kg_m2",
+                urdf=self.urdf_path.name,
             )
 
         tool = data.get("tool_frame")
@@ -231,24 +239,32 @@ class RobotModel:
 
         self.control_points = tuple(
             ControlPoint(
-                name=str(entry.get("name")),
-                link=self._link_name(entry.get("link"), f"{where} control point {i}"),
-                offset_m=_vec3(entry.get("offset_m"), f"{where} control point {i} offset_m"),
-                radius_m=float(entry.get("radius_m", 0.0)),
+                name=entry["name"],
+                link=self._link_name(entry.get("link"), f"{where} control point {entry['name']}"),
+                offset_m=vec3(
+                    entry.get("offset_m"), f"{where} control point {entry['name']} offset_m"
+                ),
+                radius_m=number(
+                    entry.get("radius_m"), f"{where} control point {entry['name']} radius_m"
+                ),
             )
-            for i, entry in enumerate(data.get("control_points", []))
+            for entry in entries(
+                data, "control_points", {"name", "link", "offset_m", "radius_m"}, where
+            )
         )
         if not self.control_points:
             raise CollabError(f"{where}: needs at least one [[control_points]] entry")
         self.capsules = tuple(
             Capsule(
-                name=str(entry.get("name")),
-                link=self._link_name(entry.get("link"), f"{where} capsule {i}"),
-                a_m=_vec3(entry.get("a_m"), f"{where} capsule {i} a_m"),
-                b_m=_vec3(entry.get("b_m"), f"{where} capsule {i} b_m"),
-                radius_m=float(entry.get("radius_m", 0.0)),
+                name=entry["name"],
+                link=self._link_name(entry.get("link"), f"{where} capsule {entry['name']}"),
+                a_m=vec3(entry.get("a_m"), f"{where} capsule {entry['name']} a_m"),
+                b_m=vec3(entry.get("b_m"), f"{where} capsule {entry['name']} b_m"),
+                radius_m=number(entry.get("radius_m"), f"{where} capsule {entry['name']} radius_m"),
             )
-            for i, entry in enumerate(data.get("capsules", []))
+            for entry in entries(
+                data, "capsules", {"name", "link", "a_m", "b_m", "radius_m"}, where
+            )
         )
         items: tuple[ControlPoint | Capsule, ...] = (*self.control_points, *self.capsules)
         for item in items:
@@ -264,7 +280,7 @@ class RobotModel:
             frame = pin.Frame(
                 f"cp_{cp.name}", link.parentJoint, link_id, placement, pin.FrameType.OP_FRAME
             )
-            self._cp_ids.append(model.addFrame(frame))
+            self._cp_ids.append(model.addFrame(frame, False))  # a point, with no inertia
         self.control_point_radius = _readonly([cp.radius_m for cp in self.control_points])
 
         # Capsule ends in the frame of the joint that moves them, for one matrix product a link.
@@ -300,10 +316,25 @@ class RobotModel:
         )
         self._cp_local = np.array([model.frames[i].placement.translation for i in self._cp_ids])
 
+        # An arm whose mass matrix is singular (massless links, no armature) has no dynamics.
+        q_mid = 0.5 * (self.q_min + self.q_max)
+        M = pin.crba(model, model.createData(), q_mid)
+        try:
+            if not np.all(np.isfinite(M)):
+                raise np.linalg.LinAlgError
+            np.linalg.cholesky(np.triu(M) + np.triu(M, 1).T)
+        except np.linalg.LinAlgError:
+            raise CollabError(
+                f"{where}: the mass matrix of {self.urdf_path.name} is not positive definite "
+                "(give every moving link a mass and an inertia, or the joints an armature)"
+            ) from None
+
     def _link_name(self, name: Any, where: str) -> str:
         if not isinstance(name, str) or not self._model.existFrame(name):
             links = [f.name for f in self._model.frames if f.type == pin.FrameType.BODY]
-            raise CollabError(f"{where}: link {name!r} is not in the URDF; links: {links}")
+            raise CollabError(
+                f"{where}: link {name!r} is not in the URDF {self.urdf_path.name}; links: {links}"
+            )
         return name
 
     def with_dynamics(
@@ -451,13 +482,3 @@ class RobotModel:
     def total_mass(self) -> float:
         """[kg] of every body of the URDF, the fixed base included."""
         return float(sum(inertia.mass for inertia in self._model.inertias))
-
-
-def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        with path.open("rb") as f:
-            return tomllib.load(f)
-    except OSError as exc:
-        raise CollabError(f"cannot read {path}: {exc.strerror}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise CollabError(f"{path}: not valid TOML ({exc})") from exc

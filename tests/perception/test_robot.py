@@ -187,7 +187,9 @@ def test_an_unknown_link_names_the_valid_ones(tmp_path: Path) -> None:
     text = LWR4.read_text().replace('link = "link_5"', 'link = "link_55"', 1)
     body = tmp_path / "lwr4.toml"
     body.write_text(text.replace('urdf = "lwr4.urdf"', f'urdf = "{LWR4.parent / "lwr4.urdf"}"'))
-    with pytest.raises(CollabError, match=r"link 'link_55' is not in the URDF; links: .*link_5"):
+    with pytest.raises(
+        CollabError, match=r"link 'link_55' is not in the URDF lwr4.urdf; links: .*link_5"
+    ):
         RobotModel.load(body)
 
 
