@@ -29,6 +29,7 @@ from collab.sim.controller import ComputedTorqueController
 from collab.sim.motion import RandomJointMotion
 from perception.contact_calibration import ContactCalibration
 from perception.errors import CollabError
+from perception.files import read_text
 from perception.friction import FrictionModel, identify_friction
 from perception.models import MODELS_DIR
 from perception.residual import MomentumResidual
@@ -70,11 +71,9 @@ def default_calibration_path(model: str = "lwr4") -> Path:
 
 
 def load_contact_calibration(path: Path | str) -> ContactCalibration:
+    """A calibration file (UTF-8 TOML, format 1); CollabError naming the file and what is wrong."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise CollabError(f"cannot read contact calibration {path}: {exc.strerror}") from exc
+    text = read_text(path, "contact calibration")
     return ContactCalibration.from_toml(text, where=str(path))
 
 

@@ -20,13 +20,13 @@ Parsing and formatting live here; reading and writing the file is the applicatio
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from perception.errors import CollabError
+from perception.files import parse_toml
 from perception.friction import FrictionModel
 
 FloatArray = np.ndarray
@@ -49,11 +49,17 @@ class ContactCalibration:
 
     def __post_init__(self) -> None:
         n = len(self.thresholds_nm)
+        if not (self.robot and self.robot.isprintable()):
+            raise CollabError(f"robot: expected a robot model's name, got {self.robot!r}")
         if not (math.isfinite(self.gain_1_s) and self.gain_1_s > 0):
             raise CollabError(f"gain_1_s: expected a number > 0 [1/s], got {self.gain_1_s}")
         if n == 0 or not all(math.isfinite(v) and v > 0 for v in self.thresholds_nm):
             raise CollabError(
                 f"thresholds_nm: expected one number > 0 [Nm] per joint, got {self.thresholds_nm}"
+            )
+        if not all(math.isfinite(v) and v >= 0 for v in self.free_motion_max_nm):
+            raise CollabError(
+                f"free_motion_max_nm: expected numbers >= 0 [Nm], got {self.free_motion_max_nm}"
             )
         if len(self.friction.coulomb_nm) != n or len(self.free_motion_max_nm) != n:
             raise CollabError(
@@ -92,14 +98,11 @@ class ContactCalibration:
     @classmethod
     def from_toml(cls, text: str, *, where: str) -> ContactCalibration:
         """Parse the file's text; `where` names it in error messages."""
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise CollabError(f"{where}: not valid TOML ({exc})") from exc
+        data = parse_toml(text, where)
         unknown = sorted(set(data) - _KEYS)
         if unknown:
             raise CollabError(f"{where}: unknown key(s) {unknown}; valid keys: {sorted(_KEYS)}")
-        if data.get("format") != FORMAT:
+        if type(data.get("format")) is not int or data["format"] != FORMAT:
             raise CollabError(
                 f"{where}: format = {data.get('format')!r} is not supported; this collab reads "
                 f"format = {FORMAT} (run `collab calibrate contact` to write a new file)"
@@ -118,7 +121,7 @@ class ContactCalibration:
                 gain_1_s=_number(_get(data, "gain_1_s", (int, float), where), "gain_1_s", where),
                 thresholds_nm=_numbers(data, "thresholds_nm", where),
                 free_motion_max_nm=_numbers(data, "free_motion_max_nm", where),
-                source=str(data.get("source", "")),
+                source=_get(data, "source", str, where) if "source" in data else "",
                 friction=FrictionModel(
                     viscous_nm_s_rad=_numbers(friction, "viscous_nm_s_rad", f"{where} [friction]"),
                     coulomb_nm=_numbers(friction, "coulomb_nm", f"{where} [friction]"),
@@ -146,7 +149,10 @@ def _get(data: dict[str, Any], key: str, kind: type | tuple[type, ...], where: s
 
 
 def _number(value: Any, key: str, where: str) -> float:
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the range of a float
+        number = math.inf
     if not math.isfinite(number):
         raise CollabError(f"{where}: {key} must be finite, got {value!r}")
     return number
@@ -156,7 +162,7 @@ def _numbers(data: dict[str, Any], key: str, where: str) -> tuple[float, ...]:
     values = _get(data, key, list, where)
     if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
         raise CollabError(f"{where}: {key} must be a list of numbers, got {values!r}")
-    return tuple(float(v) for v in values)
+    return tuple(_number(v, key, where) for v in values)
 
 
 def _floats(values: tuple[float, ...]) -> str:
@@ -164,4 +170,9 @@ def _floats(values: tuple[float, ...]) -> str:
 
 
 def _string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """A TOML basic string: quotes, backslashes and control characters escaped."""
+    escaped = (
+        f"\\u{ord(c):04x}" if ord(c) < 0x20 or ord(c) == 0x7F else "\\" + c if c in '"\\' else c
+        for c in text
+    )
+    return '"' + "".join(escaped) + '"'
