@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from perception.errors import CollabError
+from perception.files import read_text
 from perception.gesture_dtw import dtw_distance, dtw_step, start_column
 from perception.gesture_features import BodyConfig, BodyFeatures, BodyTracker
 from perception.gesture_hold import Detection, margin_confidence
@@ -53,8 +54,12 @@ class GestureTemplate:
             raise ValueError("a template needs a name and at least one example")
         if any(e.ndim != 2 or e.shape[1] != width or len(e) < 2 for e in self.examples):
             raise ValueError(f"template examples are (frames >= 2, {width}) arrays")
-        if not self.threshold > 0 or not self.rate_hz > 0:
-            raise ValueError("threshold and rate_hz must be > 0")
+        if not all(np.all(np.isfinite(e)) for e in self.examples):
+            raise ValueError("template examples must hold finite numbers")
+        if not (0 < self.threshold < math.inf and 0 < self.rate_hz < math.inf):
+            raise ValueError("threshold and rate_hz must be finite and > 0")
+        if not (0 <= self.refractory_s < math.inf and 0 <= self.max_gap_s < math.inf):
+            raise ValueError("refractory_s and max_gap_s must be finite and >= 0 [s]")
 
 
 def template_features(body: BodyFeatures) -> FloatArray | None:
@@ -177,45 +182,97 @@ def write_templates(path: Path | str, templates: Sequence[GestureTemplate]) -> N
     tmp.replace(path)
 
 
+_FILE_KEYS = {"format", "version", "features", "gestures"}
+_GESTURE_KEYS = {"name", "threshold", "rate_hz", "refractory_s", "max_gap_s", "examples"}
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
 def read_templates(path: Path | str) -> tuple[GestureTemplate, ...]:
-    """The templates of a file written by `write_templates`; CollabError naming what is wrong."""
+    """The templates of a file written by `write_templates`; CollabError naming what is wrong.
+
+    Strict JSON: NaN and Infinity are refused, as is a number beyond the range of a float.
+    """
     path = Path(path)
+    text = read_text(path, "gesture template file")
     try:
-        data = json.loads(path.read_text())
-    except OSError as exc:
-        raise CollabError(f"cannot read {path}: {exc.strerror}") from exc
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        data = json.loads(text, parse_constant=_refuse_constant)
+    except RecursionError as exc:
+        raise CollabError(f"{path}: not a JSON gesture template file (nested too deep)") from exc
+    except ValueError as exc:  # json.JSONDecodeError, an integer of too many digits, NaN
         raise CollabError(f"{path}: not a JSON gesture template file ({exc})") from exc
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise CollabError(f'{path}: not a gesture template file (needs "format": "{FORMAT}")')
-    if data.get("version") != VERSION:
-        raise CollabError(
-            f"{path}: template file version {data.get('version')!r}; valid: {VERSION}"
-        )
+    version = data.get("version")
+    if type(version) is not int or version != VERSION:
+        raise CollabError(f"{path}: template file version {version!r}; valid: {VERSION}")
     if data.get("features") != list(TEMPLATE_FEATURES):
         raise CollabError(f'{path}: "features" must be {list(TEMPLATE_FEATURES)}')
-    templates = []
-    for i, g in enumerate(data.get("gestures", [])):
-        where = f"{path}: gesture {i + 1}"
-        try:
-            templates.append(
-                GestureTemplate(
-                    name=str(g["name"]),
-                    examples=tuple(np.array(e, dtype=float) for e in g["examples"]),
-                    threshold=float(g["threshold"]),
-                    rate_hz=float(g.get("rate_hz", 30.0)),
-                    refractory_s=float(g.get("refractory_s", 1.0)),
-                    max_gap_s=float(g.get("max_gap_s", 0.3)),
-                )
-            )
-        except KeyError as exc:
-            raise CollabError(f"{where}: missing key {exc}") from exc
-        except (TypeError, ValueError) as exc:
-            raise CollabError(f"{where}: {exc}") from exc
+    unknown = sorted(set(data) - _FILE_KEYS)
+    if unknown:
+        raise CollabError(f"{path}: unknown key(s) {unknown}; valid: {sorted(_FILE_KEYS)}")
+    gestures = data.get("gestures", [])
+    if not isinstance(gestures, list):
+        raise CollabError(f'{path}: "gestures" must be a list of gesture objects')
+    templates = [_template(g, f"{path}: gesture {i + 1}") for i, g in enumerate(gestures)]
     names = [g.name for g in templates]
     if len(set(names)) != len(names):
         raise CollabError(f"{path}: a gesture name appears twice ({', '.join(names)})")
     return tuple(templates)
+
+
+def _template(g: Any, where: str) -> GestureTemplate:
+    if not isinstance(g, dict):
+        raise CollabError(f"{where}: expected an object with {sorted(_GESTURE_KEYS)}")
+    unknown = sorted(set(g) - _GESTURE_KEYS)
+    if unknown:
+        raise CollabError(f"{where}: unknown key(s) {unknown}; valid: {sorted(_GESTURE_KEYS)}")
+    for key in ("name", "threshold", "examples"):
+        if key not in g:
+            raise CollabError(f"{where}: missing key {key!r}")
+    if not isinstance(g["name"], str):
+        raise CollabError(f"{where}: name must be a string, got {g['name']!r}")
+    examples = g["examples"]
+    if not isinstance(examples, list):
+        raise CollabError(f"{where}: examples must be a list of examples (lists of frames)")
+    try:
+        return GestureTemplate(
+            name=g["name"],
+            examples=tuple(_example(e, f"{where} example {k + 1}") for k, e in enumerate(examples)),
+            threshold=_json_number(g["threshold"], f"{where}: threshold"),
+            rate_hz=_json_number(g.get("rate_hz", 30.0), f"{where}: rate_hz"),
+            refractory_s=_json_number(g.get("refractory_s", 1.0), f"{where}: refractory_s"),
+            max_gap_s=_json_number(g.get("max_gap_s", 0.3), f"{where}: max_gap_s"),
+        )
+    except ValueError as exc:
+        raise CollabError(f"{where}: {exc}") from exc
+
+
+def _json_number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise CollabError(f"{where}: expected a number, got {value!r}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise CollabError(f"{where}: expected a finite number, got {value!r}")
+    return number
+
+
+def _example(value: Any, where: str) -> FloatArray:
+    """(frames, features) from a list of frames, each a list of finite numbers."""
+    width = len(TEMPLATE_FEATURES)
+    if not (
+        isinstance(value, list)
+        and all(isinstance(frame, list) and len(frame) == width for frame in value)
+    ):
+        raise CollabError(f"{where}: expected a list of frames of {width} numbers each")
+    return np.array([[_json_number(v, where) for v in frame] for frame in value]).reshape(
+        len(value), width
+    )
 
 
 # --- the matcher ----------------------------------------------------------------------------------
