@@ -9,7 +9,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from collab.config import load_session_config, scenario_names
+from collab.config import load_session_config, scenario_names, scenario_path
 from perception.errors import CollabError
 
 #: Further top-level commands: modules with `register(subparsers)`, which adds the command's
@@ -96,7 +96,11 @@ def _run(args: argparse.Namespace) -> int:
             spawn=args.spawn,
             recording_name=config.name,
         )
-    session = build_simulated_session(config, logger=logger)
+    try:
+        session = build_simulated_session(config, logger=logger)
+    except CollabError as exc:
+        # What the scenario names (robot, track, calibration) is checked here: say which scenario.
+        raise CollabError(f"scenario {scenario_path(args.scenario)}: {exc}") from exc
     progress = None if args.quiet else ProgressBar(f"{config.name} {config.duration_s:g} s")
     summary = session.run(progress=progress)
     data = summary.to_json_dict()
@@ -160,7 +164,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code: int = args.handler(args)
     except CollabError as exc:
-        print(f"collab: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever a file put in the message
+        print(f"collab: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("collab: interrupted", file=sys.stderr)

@@ -2,14 +2,14 @@
 
 A scenario file is one session config. Every section and key is optional and falls back to the
 defaults below; an unknown key or a value of the wrong kind is an error that names the file, the
-key and what would be valid.
+key and what would be valid. Numbers are finite; integers fit in 64 bits, as TOML requires;
+strings hold no NUL character.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import types
 import typing
 from dataclasses import dataclass, field
@@ -19,6 +19,7 @@ from typing import Any
 
 from behaviours.avoidance import AvoidanceConfig
 from collab.checks import require as _check
+from collab.modes import EVENTS
 from collab.sim.settings import (
     CameraConfig,
     ContactConfig,
@@ -27,6 +28,7 @@ from collab.sim.settings import (
     TrackerConfig,
 )
 from perception.errors import CollabError
+from perception.files import read_toml
 
 # --- sections -----------------------------------------------------------------------------------
 
@@ -86,6 +88,10 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         _check(0 <= self.mass_error < 0.5, "sim mass_error must be in [0, 0.5)")
+        _check(
+            all(v >= 0 for v in (*self.viscous_friction_nm_s_rad, *self.coulomb_friction_nm)),
+            "sim friction coefficients must be >= 0",
+        )
         _check(self.stiffness_1_s2 > 0 and self.damping_1_s > 0, "sim gains must be > 0")
 
 
@@ -189,6 +195,7 @@ class ScriptedEvent:
 
     def __post_init__(self) -> None:
         _check(self.t_s >= 0, f"event {self.event}: t_s must be >= 0 [s]")
+        _check(self.event in EVENTS, f"event {self.event!r}: valid: {', '.join(EVENTS)}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -219,7 +226,17 @@ class SessionConfig:
             "duration_s must be in (0, 86400] [s]",
         )
         _check(100 <= self.control_rate_hz <= 10_000, "control_rate_hz must be in [100, 10000]")
-        _check(len(self.robot.q0_deg) == 7, "robot q0_deg needs 7 angles [deg]")
+        _check(self.seed >= 0, "seed must be >= 0")
+        n = len(self.robot.q0_deg)
+        _check(n == 7, "robot q0_deg needs 7 angles [deg]")
+        _check(
+            self.task.posture_deg is None or len(self.task.posture_deg) == n,
+            f"task posture_deg needs {n} angles [deg], one per joint as robot q0_deg",
+        )
+        _check(
+            len(self.sim.viscous_friction_nm_s_rad) == n and len(self.sim.coulomb_friction_nm) == n,
+            f"sim viscous_friction_nm_s_rad and coulomb_friction_nm need {n} numbers, one a joint",
+        )
 
     @property
     def period_s(self) -> float:
@@ -271,18 +288,15 @@ def scenario_path(name_or_path: str | None) -> Path:
 def load_session_config(name_or_path: str | None = None) -> SessionConfig:
     """Load a scenario by shipped name or path."""
     path = scenario_path(name_or_path)
-    try:
-        with path.open("rb") as f:
-            data = tomllib.load(f)
-    except OSError as exc:
-        raise CollabError(f"cannot read scenario {path}: {exc.strerror}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise CollabError(f"{path}: not valid TOML ({exc})") from exc
-    config = from_mapping(SessionConfig, data, where=str(path))
+    config = from_mapping(SessionConfig, read_toml(path, "scenario"), where=str(path))
     track = config.human.track
     if track and not Path(track).is_absolute():
         # A track named in a scenario file is found beside the file.
-        human = dataclasses.replace(config.human, track=str((path.parent / track).resolve()))
+        try:
+            found = (path.parent / track).resolve()
+        except (OSError, RuntimeError) as exc:  # RuntimeError: a symlink loop
+            raise CollabError(f"{path}: human: track {track!r}: {exc}") from exc
+        human = dataclasses.replace(config.human, track=str(found))
         config = dataclasses.replace(config, human=human)
     return config
 
@@ -319,26 +333,40 @@ def _convert(hint: Any, value: Any, *, where: str) -> Any:
         return from_mapping(hint, value, where=where)  # type: ignore[arg-type]
     if origin is tuple:
         if not isinstance(value, list):
-            raise CollabError(f"{where}: expected a list, got {value!r}")
+            raise CollabError(f"{where}: expected a list, got {_shown(value)}")
         return tuple(_convert(args[0], v, where=f"{where}[{i}]") for i, v in enumerate(value))
     if hint is bool:
         if not isinstance(value, bool):
-            raise CollabError(f"{where}: expected true or false, got {value!r}")
+            raise CollabError(f"{where}: expected true or false, got {_shown(value)}")
         return value
     if hint is float:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not math.isfinite(value)
-        ):
-            raise CollabError(f"{where}: expected a finite number, got {value!r}")
-        return float(value)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise CollabError(f"{where}: expected a finite number, got {_shown(value)}")
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond the range of a float
+            number = math.inf
+        if not math.isfinite(number):
+            raise CollabError(f"{where}: expected a finite number, got {_shown(value)}")
+        return number
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise CollabError(f"{where}: expected an integer, got {value!r}")
+            raise CollabError(f"{where}: expected an integer, got {_shown(value)}")
+        if not -(2**63) <= value < 2**63:
+            raise CollabError(f"{where}: expected a 64-bit integer, got {_shown(value)}")
         return value
     if hint is str:
         if not isinstance(value, str):
-            raise CollabError(f"{where}: expected a string, got {value!r}")
+            raise CollabError(f"{where}: expected a string, got {_shown(value)}")
+        if "\0" in value:
+            raise CollabError(f"{where}: a string may not hold a NUL character, got {value!r}")
         return value
     raise CollabError(f"{where}: unsupported config type {hint!r}")
+
+
+def _shown(value: Any) -> str:
+    """A value for an error message: its repr, cut short (a 4000-digit integer has no repr)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"an integer of {value.bit_length()} bits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."

@@ -326,14 +326,26 @@ def build_simulated_session(config: SessionConfig, *, logger: Logger | None = No
             max_range_m=k.max_range_m,
             k_sigma=config.perception.k_sigma,
         )
+    for i, contact in enumerate(config.contacts):
+        if contact.link not in robot.links:
+            raise CollabError(
+                f"contacts[{i}]: link {contact.link!r} is not a link of the robot; "
+                f"links: {', '.join(robot.links)}"
+            )
+    unknown_links = sorted(set(config.collaboration.tool_links) - set(robot.links))
+    if unknown_links:
+        raise CollabError(
+            f"collaboration tool_links {unknown_links} are not links of the robot; "
+            f"links: {', '.join(robot.links)}"
+        )
     calibration_path = config.collaboration.contact_calibration or str(
         default_calibration_path(config.robot.model)
     )
-    estimator = ContactEstimator(
-        robot=robot,
-        calibration=load_contact_calibration(calibration_path),
-        period_s=config.period_s,
-    )
+    calibration = load_contact_calibration(calibration_path)
+    try:
+        estimator = ContactEstimator(robot=robot, calibration=calibration, period_s=config.period_s)
+    except CollabError as exc:
+        raise CollabError(f"{calibration_path}: {exc}") from exc
     perception = PerceptionStack(
         robot=robot, config=config.perception, collaboration=config.collaboration,
         background=background, contact=estimator,

@@ -66,6 +66,11 @@ class TrackMotion:
         self.height_m = float(
             np.median([estimate_height(p) for p in self.positions[self.tracked][::10]])
         )
+        if not (np.all(np.isfinite(self.positions)) and 0.5 <= self.height_m <= 3.0):
+            raise CollabError(
+                f"the skeleton track is not a person's: its bone lengths give a body height of "
+                f"{self.height_m:.3g} m (valid: 0.5-3 m; positions are in metres)"
+            )
 
     def joints(self, t: float) -> FloatArray | None:
         t = t + self.time_offset_s
@@ -105,11 +110,16 @@ def build_person(config: HumanConfig, *, floor_z: float) -> Person | None:
     if not config.enabled:
         return None
     if config.track:
-        track = read_skeleton_csv(Path(config.track))
-        motion = TrackMotion(
-            track, position_m=config.track_position_m, yaw_rad=math.radians(config.track_yaw_deg),
-            floor_z=floor_z, time_offset_s=config.track_time_offset_s, loop=config.track_loop,
-        )  # fmt: skip
+        path = Path(config.track)
+        track = read_skeleton_csv(path)
+        try:
+            motion = TrackMotion(
+                track, position_m=config.track_position_m,
+                yaw_rad=math.radians(config.track_yaw_deg), floor_z=floor_z,
+                time_offset_s=config.track_time_offset_s, loop=config.track_loop,
+            )  # fmt: skip
+        except CollabError as exc:
+            raise CollabError(f"{path}: {exc}") from exc
         return Person(motion, height_m=motion.height_m)
     start = Pose(xy=(config.start_m[0], config.start_m[1]), yaw=math.radians(config.start_yaw_deg))
     timeline = MotionTimeline(

@@ -7,6 +7,9 @@ from dataclasses import dataclass
 
 from collab.checks import require
 
+#: [px] the largest simulated depth image (under the 4 M samples of its noise table)
+MAX_CAMERA_PIXELS = 1 << 21
+
 
 @dataclass(frozen=True, kw_only=True)
 class SceneConfig:
@@ -51,6 +54,16 @@ class CameraConfig:
         )
         require(0 < self.rate_hz <= 120, "camera rate_hz must be in (0, 120] [Hz]")
         require(self.width >= 8 and self.height >= 8, "camera image must be at least 8 x 8 px")
+        require(
+            self.width * self.height <= MAX_CAMERA_PIXELS,
+            f"camera image must be at most {MAX_CAMERA_PIXELS} px (e.g. 1920 x 1080)",
+        )
+        view = [t - p for t, p in zip(self.target_m, self.position_m, strict=True)]
+        require(math.hypot(*view) > 0, "camera target_m must differ from position_m")
+        require(
+            math.hypot(view[0], view[1]) > 1e-6 * max(1.0, math.hypot(*view)),
+            "camera target_m must not be straight above or below position_m (the image's up is z)",
+        )
         require(self.focal_px > 0, "camera focal_px must be > 0 [px]")
         require(0 < self.min_range_m < self.max_range_m, "camera range needs 0 < min < max [m]")
 

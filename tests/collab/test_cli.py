@@ -114,3 +114,60 @@ def test_help_lists_the_options(capsys: pytest.CaptureFixture[str]) -> None:
     out = capsys.readouterr().out
     for option in ("SCENARIO", "--duration", "--seed", "--save", "--spawn", "--summary"):
         assert option in out
+
+
+TRACK_ROW = "0" + " 0.5" * 80 + "\n"
+BAD_SCENARIOS = {
+    "not_toml": ("[robot\nmodel = 1", "bad.toml: not valid TOML"),
+    "not_utf8": ("name = '\udcff'", "bad.toml: not a UTF-8 text file"),
+    "wrong_type": ("duration_s = 'long'", "bad.toml: duration_s: expected a finite number"),
+    "unknown_event": ("[[events]]\nt_s = 1.0\nevent = 'go'", "event 'go': valid: "),
+    "tool_link": ("[collaboration]\ntool_links = ['hand']", r"tool_links \['hand'\] are not links"),
+    "contact_link": (
+        "[[contacts]]\nlink = 'x'\npoint_link_m = [0, 0, 0]\nforce_world_n = [1, 0, 0]\n"
+        "onset_s = 0.0",
+        r"contacts\[0\]: link 'x' is not a link of the robot",
+    ),
+    "missing_track": (
+        "[human]\nenabled = true\ntrack = 'nowhere.csv'",
+        "cannot read .*nowhere.csv: No such file",
+    ),
+    "garbled_track": (
+        "[human]\nenabled = true\ntrack = 'track.csv'",
+        r"track.csv: line 2, column 2: '0.x5' is not a number",
+    ),
+    "bad_calibration": (
+        "[collaboration]\ncontact_calibration = 'calibration.toml'",
+        "calibration.toml: format = 2 is not supported",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_a_bad_scenario_is_one_line_and_exit_code_2(
+    case: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Every error a scenario file (or a file it names) can cause: `collab: error: ...`, code 2."""
+    import re
+
+    text, message = BAD_SCENARIOS[case]
+    (tmp_path / "bad.toml").write_bytes(text.encode("utf-8", "surrogateescape"))
+    (tmp_path / "track.csv").write_text(TRACK_ROW + TRACK_ROW.replace("0.5", "0.x5", 2))
+    (tmp_path / "calibration.toml").write_text("format = 2\n")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "bad.toml", "--quiet", "--duration", "0.1"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.endswith("\n") and captured.err.count("\n") == 1, captured.err
+    assert captured.err.startswith("collab: error: ") and "Traceback" not in captured.err
+    assert re.search(message, captured.err), captured.err
+    assert "bad.toml" in captured.err  # the scenario, whatever file was wrong
+
+
+@pytest.mark.parametrize("case", ["not_toml", "garbled_track"])
+def test_the_console_command_exits_2_with_one_line(case: str, tmp_path: Path) -> None:
+    text, _ = BAD_SCENARIOS[case]
+    (tmp_path / "bad.toml").write_text(text)
+    (tmp_path / "track.csv").write_text(TRACK_ROW + TRACK_ROW.replace("0.5", "0.x5", 2))
+    result = collab("run", "bad.toml", "--quiet", cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.startswith("collab: error: ") and result.stderr.count("\n") == 1
