@@ -274,7 +274,8 @@ def scenario_path(name_or_path: str | None) -> Path:
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists():
         if not candidate.is_file():
-            raise CollabError(f"scenario file {candidate} does not exist")
+            state = "is not a file" if candidate.exists() else "does not exist"
+            raise CollabError(f"scenario file {candidate} {state}")
         return candidate
     shipped = resources.files("collab.scenarios") / f"{name_or_path}.toml"
     if not shipped.is_file():
