@@ -7,7 +7,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from collab.config import load_session_config, scenario_names
+from collab.config import load_session_config, scenario_names, scenario_path
 from collab.outputs import add_output_arguments, open_loggers, report
 from perception.errors import CollabError
 
@@ -79,7 +79,11 @@ def _run(args: argparse.Namespace) -> int:
     config = load_session_config(args.scenario).with_overrides(
         duration_s=args.duration, seed=args.seed
     )
-    session = build_simulated_session(config, logger=open_loggers(args, config))
+    try:
+        session = build_simulated_session(config, logger=open_loggers(args, config))
+    except CollabError as exc:
+        # What the scenario names (robot, track, calibration) is checked here: say which scenario.
+        raise CollabError(f"scenario {scenario_path(args.scenario)}: {exc}") from exc
     progress = None if args.quiet else ProgressBar(f"{config.name} {config.duration_s:g} s")
     summary = session.run(progress=progress)
     report(args, config.name, summary.to_json_dict())
@@ -133,7 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         code: int = args.handler(args)
     except CollabError as exc:
-        print(f"collab: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever a file put in the message
+        print(f"collab: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("collab: interrupted", file=sys.stderr)
