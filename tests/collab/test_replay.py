@@ -92,3 +92,18 @@ def test_the_replay_config_is_the_recorded_one(recorded: Path) -> None:
     demo = load_session_config(None)
     assert config.human == demo.human and config.contacts == demo.contacts
     assert [Path(u.wav).name for u in config.speech] == [Path(u.wav).name for u in demo.speech]
+
+
+RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
+
+
+@pytest.mark.parametrize("name", ["handover", "hand_guiding", "coexistence"])
+def test_each_shipped_recording_replays_to_its_timeline(
+    name: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    recording = Recording.open(RECORDINGS / name)
+    assert recording.complete and not recording.warnings
+    kinds = {entry.kind for entry in recording.timeline}
+    assert "mode" in kinds and "voice" in kinds
+    assert main(["replay", str(RECORDINGS / name), "--quiet"]) == 0
+    assert "timeline reproduced" in capsys.readouterr().out
