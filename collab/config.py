@@ -20,6 +20,8 @@ from typing import Any
 from behaviours.avoidance import AvoidanceConfig
 from behaviours.contactless import ContactlessConfig
 from collab.checks import require as _check
+from collab.faults import SENSORS as FAULT_SENSORS
+from collab.faults import kinds as fault_kinds
 from collab.fusion import FusionConfig
 from collab.modes import EVENTS
 from collab.sim.settings import (
@@ -217,31 +219,64 @@ class VoiceConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class ScriptedFaultConfig:
-    """A sensor of the simulated cell failing for a while: `silent` delivers nothing."""
+    """An input or component of the session failing for a while (docs/faults.md: every kind)."""
 
-    sensor: str  # depth | skeleton
+    sensor: str  # depth | skeleton | audio | speech | robot | perception | clock | logger
     at_s: float  # [s]
     duration_s: float  # [s]
-    kind: str = "silent"
+    kind: str = "silent"  # what goes wrong; the kinds of each sensor are in collab/faults.py
+    latency_s: float = 0.0  # [s] late: how long after it was taken a frame arrives
+    jump_s: float = 0.0  # [s] clock jump: added to every time stamp for duration_s
 
     def __post_init__(self) -> None:
-        sensors, kinds = ("depth", "skeleton"), ("silent",)
-        _check(self.sensor in sensors, f"fault sensor {self.sensor!r}: valid: {', '.join(sensors)}")
-        _check(self.kind in kinds, f"fault kind {self.kind!r}: valid: {', '.join(kinds)}")
+        _check(
+            self.sensor in FAULT_SENSORS,
+            f"fault sensor {self.sensor!r}: valid: {', '.join(FAULT_SENSORS)}",
+        )
+        valid = fault_kinds(self.sensor)
+        _check(
+            self.kind in valid,
+            f"fault kind {self.kind!r} of {self.sensor}: valid: {', '.join(valid)}",
+        )
         _check(self.at_s >= 0 and self.duration_s > 0, "fault at_s >= 0, duration_s > 0 [s]")
+        _check(
+            (self.latency_s > 0) == (self.kind == "late") and self.latency_s >= 0,
+            "fault latency_s: > 0 [s] for a late stream, and only for one",
+        )
+        _check(
+            (self.jump_s != 0) == (self.kind == "jump"),
+            "fault jump_s: non-zero [s] for a clock jump, and only for one",
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
 class WatchdogConfig:
-    """How long a sensor stream may stay silent before it is a fault."""
+    """The limits of the input checks (docs/faults.md): past them an input is faulty."""
 
-    depth_timeout_s: float = 0.25  # [s] the camera runs at 30 Hz: 7 frames missed
-    skeleton_timeout_s: float = 0.5  # [s] the tracker reports every frame, tracked or not
+    # depth: the camera runs at 30 Hz, so two frame periods
+    depth_timeout_s: float = 2.0 / 30.0  # [s] no good frame for this long: one frame missed
+    depth_max_age_s: float = 2.0 / 30.0  # [s] a frame older than this when it arrives is late
+    depth_min_readings: float = 0.05  # [-] share of pixels with a reading; fewer: blind
+    # a real camera's noise never repeats an image exactly: the same image again is a stuck
+    # camera (a simulated camera without noise accepts it, as this would)
+    depth_accept_identical: bool = False
+    # skeleton: the tracker reports every frame at 30 Hz, tracked or not: three frame periods
+    skeleton_timeout_s: float = 0.1  # [s]
+    skeleton_max_age_s: float = 0.1  # [s]
+    audio_timeout_s: float = 0.1  # [s] five 20 ms chunks missed
+    clock_tolerance_s: float = 0.0005  # [s] an observation's time may move off the session's
 
     def __post_init__(self) -> None:
         _check(
-            self.depth_timeout_s > 0 and self.skeleton_timeout_s > 0, "watchdog timeouts > 0 [s]"
+            self.depth_timeout_s > 0 and self.skeleton_timeout_s > 0 and self.audio_timeout_s > 0,
+            "watchdog timeouts > 0 [s]",
         )
+        _check(
+            self.depth_max_age_s > 0 and self.skeleton_max_age_s > 0,
+            "watchdog depth_max_age_s and skeleton_max_age_s > 0 [s]",
+        )
+        _check(0 <= self.depth_min_readings < 1, "watchdog depth_min_readings must be in [0, 1)")
+        _check(self.clock_tolerance_s > 0, "watchdog clock_tolerance_s must be > 0 [s]")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -302,6 +337,25 @@ class SessionConfig:
         _check(
             len(self.sim.viscous_friction_nm_s_rad) == n and len(self.sim.coulomb_friction_nm) == n,
             f"sim viscous_friction_nm_s_rad and coulomb_friction_nm need {n} numbers, one a joint",
+        )
+        self._check_watchdog()
+
+    def _check_watchdog(self) -> None:
+        """A stream's timeout must outlast its period (the ticks that deliver it vary by one)."""
+        watchdog, tick = self.watchdog, self.period_s
+        for name, timeout, rate, key in (
+            ("depth", watchdog.depth_timeout_s, self.camera.rate_hz, "camera.rate_hz"),
+            ("skeleton", watchdog.skeleton_timeout_s, self.tracker.rate_hz, "tracker.rate_hz"),
+        ):
+            _check(
+                timeout > 1.0 / rate + tick,
+                f"watchdog {name}_timeout_s {timeout:g} s must be longer than a frame period "
+                f"(1 / {key} = {1.0 / rate:.4g} s) and a control tick: every frame would be late",
+            )
+        _check(
+            watchdog.audio_timeout_s > 0.02 + tick,
+            f"watchdog audio_timeout_s {watchdog.audio_timeout_s:g} s must be longer than an "
+            "audio chunk (0.02 s) and a control tick",
         )
 
     @property

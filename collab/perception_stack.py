@@ -79,6 +79,7 @@ class PerceptionStack:
         self.skeleton_t: float | None = None  # [s] when a skeleton was last tracked
         self.estimator = contact
         self.contact: ContactPercept | None = None
+        self._estimator_waits = False
         self._locator: DepthContactLocator | None = None
         self._location: ContactLocation | None = None
         self._frame: DepthFrame | None = None
@@ -102,14 +103,25 @@ class PerceptionStack:
         elbow = self.skeleton.positions[Joint.ELBOW_RIGHT if right else Joint.ELBOW_LEFT]
         return np.asarray([hand + f * (elbow - hand) for f in np.linspace(0.0, 1.0, 5)])
 
-    def update(self, observation: Observation, *, allow_hand: bool = False) -> None:
+    def update(
+        self, observation: Observation, *, allow_hand: bool = False, joints_fresh: bool = True
+    ) -> None:
+        """The percepts of one tick. Without a fresh joint state (`joints_fresh` False: the
+        last good one stands in) the contact estimator waits, and starts again from the next
+        fresh state: integrating a stale state would show a contact that is not there."""
         self.gestures = []
         if observation.skeleton is not None:
             self._skeleton(observation.skeleton, observation.depth)
         if self.estimator is not None:
-            self.contact = self.estimator.update(observation.joints, self._location)
-            if not self.contact.detected:
-                self._location = None
+            if not joints_fresh:
+                self._estimator_waits = True
+            else:
+                if self._estimator_waits:
+                    self.estimator.reset(observation.joints)
+                    self._estimator_waits = False
+                self.contact = self.estimator.update(observation.joints, self._location)
+                if not self.contact.detected:
+                    self._location = None
         frame = observation.depth
         if frame is None:
             return

@@ -6,19 +6,18 @@ The only place that knows the rates. One tick is one control cycle (1 kHz by def
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from behaviours.avoidance import SafetyFilter
 from behaviours.behaviour import Behaviour, Hold
 from behaviours.coexistence import Coexistence
-from behaviours.command import JointReference, TaskCommand
 from behaviours.contactless import COMMANDS as CONTACTLESS_COMMANDS
 from behaviours.contactless import Contactless, ContactlessCommand
 from behaviours.percepts import Percepts
@@ -29,167 +28,47 @@ from collab.config import SessionConfig
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
 from collab.fusion import Command, Fusion, VoiceInput
-from collab.modes import Event, GuardConfig, Mode, ModeChange, ModeMachine
+from collab.loggers import Logger, Loggers, NullLogger, Summary, TickRecord
+from collab.modes import Event, GuardConfig, Mode, ModeMachine
 from collab.perception_stack import PerceptionStack
 from collab.recording import Recording
 from collab.replay_source import ReplaySource
 from collab.sim.cell import SimulatedCell, build_cell
 from collab.sim.contacts import ScriptedContact, ScriptedContacts
+from collab.sim.faults import FaultyPerception, FaultyRecognizer, FaultySource, with_faults
 from collab.sim.scene import static_scene
-from collab.sim.truth import ContactTruth, GroundTruth
+from collab.sim.truth import ContactTruth
 from collab.sources import Observation, Sink, Source
-from collab.watchdogs import Change, StreamWatchdog
+from collab.tick_times import TickTimes
+from collab.watchdogs import Change, Watchdogs
 from perception.background import BackgroundModel
 from perception.contact import ContactEstimator
-from perception.depth_perception import DepthPercept
 from perception.errors import CollabError
-from perception.gestures import GestureEvent, GestureRecognizer
+from perception.gestures import GestureRecognizer
 from perception.models import MODELS_DIR
 from perception.render import render_depth
-from perception.robot import RobotModel
+from perception.robot import JointState, RobotModel
 from speech.recognizers import Recognizer, VoiceEvent, make_recognizer
 from speech.vocabulary import load_vocabulary
 
 FloatArray = np.ndarray
 
+__all__ = ["Logger", "Loggers", "NullLogger", "Session", "Summary", "TickRecord"]
+
 #: Fused commands that are mode events; the others are contactless commands.
 MODE_COMMANDS = ("start_collaboration", "stop_collaboration", "stop", "resume")
-
-
-@dataclass(frozen=True, kw_only=True)
-class TickRecord:
-    """What one tick did, handed to the logger (which decides what to keep at its rates)."""
-
-    tick: int
-    t: float  # [s]
-    observation: Observation
-    reference: JointReference
-    target_velocity: FloatArray  # [rad/s] what the safety filter asked Ruckig for
-    command: TaskCommand
-    mode: Mode
-    truth: GroundTruth | None = None  # the simulator's ground truth, when the source has one
-    depth: DepthPercept | None = None  # the depth percept made at this tick, if a frame came
-
-
-class Logger(Protocol):
-    def begin(self, session: Session) -> None: ...
-
-    def log_tick(self, record: TickRecord) -> None: ...
-
-    def log_change(self, change: ModeChange, tick: int) -> None: ...
-
-    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None: ...
-
-    def log_gesture(self, tick: int, event: GestureEvent) -> None: ...
-
-    def log_voice(self, tick: int, event: VoiceEvent) -> None: ...
-
-    def close(self, summary: Summary | None = None) -> None:
-        """The end: the summary once the run is over (None when it ended on an exception)."""
-        ...
-
-
-class NullLogger:
-    """Logs nothing (benchmarks, tests of the loop itself)."""
-
-    def begin(self, session: Session) -> None:
-        pass
-
-    def log_tick(self, record: TickRecord) -> None:
-        pass
-
-    def log_change(self, change: ModeChange, tick: int) -> None:
-        pass
-
-    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
-        pass
-
-    def log_gesture(self, tick: int, event: GestureEvent) -> None:
-        pass
-
-    def log_voice(self, tick: int, event: VoiceEvent) -> None:
-        pass
-
-    def close(self, summary: Summary | None = None) -> None:
-        pass
-
-
-class Loggers:
-    """Several loggers as one: each call goes to each, in order."""
-
-    def __init__(self, *loggers: Logger) -> None:
-        self.loggers = loggers
-
-    def begin(self, session: Session) -> None:
-        for logger in self.loggers:
-            logger.begin(session)
-
-    def log_tick(self, record: TickRecord) -> None:
-        for logger in self.loggers:
-            logger.log_tick(record)
-
-    def log_change(self, change: ModeChange, tick: int) -> None:
-        for logger in self.loggers:
-            logger.log_change(change, tick)
-
-    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
-        for logger in self.loggers:
-            logger.log_text(t, tick, text, level)
-
-    def log_gesture(self, tick: int, event: GestureEvent) -> None:
-        for logger in self.loggers:
-            logger.log_gesture(tick, event)
-
-    def log_voice(self, tick: int, event: VoiceEvent) -> None:
-        for logger in self.loggers:
-            logger.log_voice(tick, event)
-
-    def close(self, summary: Summary | None = None) -> None:
-        errors = []
-        for logger in self.loggers:  # every logger gets to close, whatever the others do
-            try:
-                logger.close(summary)
-            except Exception as exc:
-                errors.append(exc)
-        if errors:
-            raise errors[0]
-
-
-@dataclass(kw_only=True)
-class Summary:
-    scenario: str
-    seed: int
-    sim_time_s: float
-    wall_time_s: float
-    real_time_factor: float
-    ticks: int
-    modes: list[dict[str, Any]] = field(default_factory=list)
-    task_cycles: int = 0
-    task_progress: float = 0.0  # cycles, counting the waypoints of the cycle under way
-    max_tracking_error_rad: float = 0.0
-    jerk_limiter_failures: int = 0
-    end_stop_hits: int = 0
-    depth_frames: int = 0
-    min_true_distance_m: float | None = None  # robot to person, over the run (None: no person)
-    collisions: int | None = None  # ticks of robot-person contact that was not intended
-    contact_time_s: float | None = None  # [s] of such contact
-    intended_contact_s: float | None = None  # [s] the collaborating hand on the tool, collaborating
-    scripted_contact_s: float = 0.0  # [s] scripted pushes (collab/sim/contacts.py)
-    gestures: int = 0
-    utterances: list[dict[str, Any]] = field(default_factory=list)  # heard: t, text, intent
-    commands: list[dict[str, Any]] = field(default_factory=list)  # fused: t, name, inputs
-    refused: list[dict[str, Any]] = field(default_factory=list)  # events a guard turned down
-    faults: list[dict[str, Any]] = field(default_factory=list)  # watchdog changes
-
-    def to_json_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 ProgressCallback = Callable[[float], None]
 
 
 class Session:
-    """One run of the mode machine over a source and a sink."""
+    """One run of the mode machine over a source and a sink.
+
+    The loop never raises on a failing input or component: the source (the robot's state and
+    the sensor streams), perception, the speech backend and the loggers are each caught here,
+    and what failed is a fault of its watch (collab/watchdogs.py, docs/faults.md).
+    """
 
     def __init__(
         self,
@@ -203,9 +82,9 @@ class Session:
         task: PickAndPlace,
         logger: Logger,
         perception: PerceptionStack,
+        watchdogs: Watchdogs,
         fusion: Fusion | None = None,
         speech: Recognizer | None = None,
-        watchdogs: Sequence[StreamWatchdog] = (),
         cell: SimulatedCell | None = None,
         scripted_contacts: ScriptedContacts | None = None,
     ) -> None:
@@ -219,11 +98,15 @@ class Session:
         self.safety = safety
         self.behaviours = behaviours
         self.task = task
-        self.logger = logger
+        self.logger = logger if isinstance(logger, Loggers) else Loggers(logger)
         self.perception = perception
         self.fusion = fusion or Fusion(config.fusion)
         self.speech = speech
-        self.watchdogs = tuple(watchdogs)
+        self.watchdogs = watchdogs
+        # when set, the CPU time of each tick's phases goes here (not wall time: on a shared
+        # machine that measures the other processes too)
+        self.times: TickTimes | None = None
+        self._stop_cause: str | None = None
         self.cell = cell
         collaboration = config.collaboration
         self.machine = ModeMachine(
@@ -252,30 +135,64 @@ class Session:
         progress_every = max(1, n_ticks // 200)
         self._modes = [{"mode": self.machine.mode.value, "t": 0.0, "cause": "start"}]
         self.logger.begin(self)
+        # What the setup made lives as long as the run: frozen out of the garbage collector's
+        # way, a full collection need not walk it (it stalled a tick for tens of ms).
+        gc.collect()
+        gc.freeze()
         wall_start = time.perf_counter()
         ticks_done = 0
         summary: Summary | None = None
         try:
             for tick in range(n_ticks):
+                if self._stop_cause is not None:
+                    break
                 self._tick(tick, tick * period)
                 ticks_done = tick + 1
                 if progress is not None and tick % progress_every == 0:
                     progress(tick / n_ticks)
             summary = self._summary(ticks_done, time.perf_counter() - wall_start)
+            summary.stopped_by = self._stop_cause
         finally:
+            gc.unfreeze()
             self.logger.close(summary)
         if progress is not None:
             progress(1.0)
         return summary
 
+    def request_stop(self, cause: str) -> None:
+        """End the run after the tick under way (a signal handler may call it): the loggers
+        then close as at the end, with the summary of the ticks done."""
+        self._stop_cause = cause
+
     # --- one tick ------------------------------------------------------------------------------
 
     def _tick(self, tick: int, t: float) -> None:
-        observation = self.source.read(tick, t)
+        clock = time.thread_time if self.times is not None else _no_clock
+        start = clock()
+        try:
+            raw: Observation | None = self.source.read(tick, t)
+        except Exception as exc:
+            raw = None
+            self.watchdogs.failed("robot", t, f"robot: reading its state raised {_text(exc)}")
+        read = clock()
+        observation, fresh = self.watchdogs.screen(raw, tick=tick, t=t)
         previous_depth = self.perception.depth
         mode = self.machine.mode
-        self.perception.update(observation, allow_hand=mode in COLLABORATING)
-        events = self._watch(observation, tick, t)
+        try:
+            self.perception.update(
+                observation, allow_hand=mode in COLLABORATING, joints_fresh=fresh
+            )
+            self.watchdogs.worked("perception", t)
+        except Exception as exc:
+            self.perception.gestures = []
+            self.watchdogs.failed("perception", t, f"perception: raised {_text(exc)}")
+        voices = self._listen(observation, t)
+        for failure in self.logger.take():
+            self.watchdogs.failed(
+                "logger", t, f"logger: {failure.logger} dropped, {failure.call} raised "
+                f"{failure.error}", latched=True,
+            )  # fmt: skip
+        events = self._watch(tick, t)
         reference = self.safety.reference
         percepts = Percepts(
             t=t,
@@ -285,7 +202,7 @@ class Session:
             depth=self.perception.depth,
             contact=self.perception.contact,
             person=self.perception.person,
-            faults=tuple(w.sensor for w in self.watchdogs if w.faulty),
+            faults=self.watchdogs.faulty,
         )
         if tick == 0:
             self._behaviour.initialise(percepts)
@@ -297,10 +214,8 @@ class Session:
                 self.fusion.gesture(gesture)
             else:
                 self.logger.log_text(t, tick, f"gesture {gesture.gesture} ignored: {why}")
-        if self.speech is not None:
-            for chunk in observation.audio:
-                for voice in self.speech.accept(chunk):
-                    self._heard(voice, tick)
+        for voice in voices:
+            self._heard(voice, tick)
         commands = self.fusion.update(t)
         self._notes(self.fusion.notes, tick, t)
         events += self._due_events(t)
@@ -333,7 +248,13 @@ class Session:
         new_reference = self.safety.update(task_command, depth=percepts.depth, t=t)
         if self.scripted_contacts is not None and self.cell is not None:
             self.scripted_contacts.apply(self.cell, t)
+        decided = clock()
         self.sink.command(new_reference)
+        if self.times is not None:
+            self.times.add(
+                read - start, decided - read, clock() - decided,
+                frame=raw is not None and raw.depth is not None,
+            )  # fmt: skip
         if self.cell is not None:
             self._count_contacts(self.cell.truth.contacts)
         self.logger.log_tick(
@@ -415,18 +336,26 @@ class Session:
             direction=str(command.data.get("direction", "")),
         )
 
-    def _watch(self, observation: Observation, tick: int, t: float) -> list[Event]:
-        events = []
-        for watchdog in self.watchdogs:
-            if (watchdog.sensor == "depth" and observation.depth is not None) or (
-                watchdog.sensor == "skeleton" and observation.skeleton is not None
-            ):
-                watchdog.delivered(t)
-            change = watchdog.check(t)
-            if change is None:
+    def _listen(self, observation: Observation, t: float) -> list[VoiceEvent]:
+        """What the speech backend heard in the tick's audio; a chunk it raises on is lost."""
+        voices: list[VoiceEvent] = []
+        if self.speech is None:
+            return voices
+        for chunk in observation.audio:
+            try:
+                voices += self.speech.accept(chunk)
+            except Exception as exc:
+                self.watchdogs.failed("speech", t, f"speech: the backend raised {_text(exc)}")
                 continue
+            self.watchdogs.worked("speech", t)
+        return voices
+
+    def _watch(self, tick: int, t: float) -> list[Event]:
+        """The watchdogs' changes of this tick: logged, and a fault is a sensor_fault event."""
+        events = []
+        for change in self.watchdogs.take():
             self._faults.append(
-                {"t": round(t, 3), "sensor": change.sensor, "change": change.change.value,
+                {"t": round(change.t, 3), "sensor": change.sensor, "change": change.change.value,
                  "cause": change.cause}
             )  # fmt: skip
             if change.change is Change.FAULT:
@@ -435,7 +364,7 @@ class Session:
                     Event(name="sensor_fault", source="watchdog", t=t, data={"cause": change.cause})
                 )
             else:
-                self.logger.log_text(t, tick, f"sensor ok: {change.cause}", "INFO")
+                self.logger.log_text(t, tick, f"fault over: {change.cause}", "INFO")
         return events
 
     def _notes(self, notes: list[str], tick: int, t: float, prefix: str = "") -> None:
@@ -505,6 +434,14 @@ class Session:
             scripted = self._pending_events.pop(0)
             due.append(Event(name=scripted.event, source=scripted.source, t=t))
         return due
+
+
+def _no_clock() -> float:
+    return 0.0
+
+
+def _text(exc: Exception) -> str:
+    return f"{type(exc).__name__}: {exc}"
 
 
 def _plain(value: Any) -> Any:
@@ -627,17 +564,16 @@ def build_simulated_session(
         estimator = ContactEstimator(robot=robot, calibration=calibration, period_s=config.period_s)
     except CollabError as exc:
         raise CollabError(f"{calibration_path}: {exc}") from exc
-    perception = PerceptionStack(
+    faults = config.faults
+    stack = FaultyPerception if any(f.sensor == "perception" for f in faults) else PerceptionStack
+    perception = stack(
         robot=robot, config=config.perception, collaboration=config.collaboration,
         background=background, contact=estimator,
         camera=camera,
         recognizer=GestureRecognizer() if skeletons and config.collaboration.gestures else None,
     )  # fmt: skip
-    watchdogs = []
-    if camera is not None:
-        watchdogs.append(StreamWatchdog("depth", timeout_s=config.watchdog.depth_timeout_s))
-    if skeletons:
-        watchdogs.append(StreamWatchdog("skeleton", timeout_s=config.watchdog.skeleton_timeout_s))
+    if isinstance(perception, FaultyPerception):
+        perception.scripted(faults)
     scripted = None
     if config.contacts:
         scripted = ScriptedContacts(
@@ -655,7 +591,7 @@ def build_simulated_session(
                 for c in config.contacts
             ],
         )
-    speech = None
+    speech: Recognizer | None = None
     if audio and config.voice.enabled:
         voice = config.voice
         speech = make_recognizer(
@@ -663,6 +599,23 @@ def build_simulated_session(
             load_vocabulary(Path(voice.vocabulary) if voice.vocabulary else None),
             vosk_model=Path(voice.vosk_model) if voice.vosk_model else None,
         )
+    watchdog = config.watchdog
+    if not config.camera.noise and replay is None:
+        # a simulated camera without noise sees a still scene as the very same image
+        watchdog = dataclasses.replace(watchdog, depth_accept_identical=True)
+    watchdogs = Watchdogs(
+        watchdog,
+        nq=robot.nq,
+        initial_joints=JointState(q=q0, dq=np.zeros_like(q0), tau=np.zeros_like(q0)),
+        camera=camera.intrinsics if camera is not None else None,
+        skeletons=skeletons,
+        audio=audio,
+        speech=speech is not None,
+    )
+    if faults:
+        source = FaultySource(source, faults)
+        speech = FaultyRecognizer(speech, faults) if speech is not None else None
+        logger = with_faults(logger or NullLogger(), faults)
     return Session(
         config=config,
         robot=robot,

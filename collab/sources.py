@@ -17,6 +17,15 @@ from speech.audio import AudioChunk
 
 
 @dataclass(frozen=True, kw_only=True)
+class StreamError:
+    """A stream the source could not read at this tick (a driver reading several devices
+    reports one device's failure and delivers the others)."""
+
+    sensor: str  # depth | skeleton | audio
+    message: str  # what the device said
+
+
+@dataclass(frozen=True, kw_only=True)
 class Observation:
     """What the sensors gave at one control tick (slower streams are None between frames)."""
 
@@ -26,10 +35,13 @@ class Observation:
     depth: DepthFrame | None = None  # a depth frame, when one arrived at this tick
     skeleton: Skeleton | None = None  # the tracker's skeleton (camera frame), when one arrived
     audio: tuple[AudioChunk, ...] = ()  # the microphone's 20 ms chunks that ended since the last
+    errors: tuple[StreamError, ...] = ()  # the streams that failed to read at this tick
 
 
 class Source(Protocol):
-    def read(self, tick: int, t: float) -> Observation: ...
+    def read(self, tick: int, t: float) -> Observation:
+        """The observation at a tick; raises when the robot's state cannot be read."""
+        ...
 
 
 class Sink(Protocol):

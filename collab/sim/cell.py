@@ -9,6 +9,7 @@ for logging and evaluation; perception and control never see it.
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 import numpy as np
 
@@ -24,17 +25,24 @@ from collab.sim.person import Person, build_person
 from collab.sim.scene import PERSON, ROBOT, scene_camera, static_scene
 from collab.sim.tracker import SimulatedSkeletonTracker
 from collab.sim.truth import ContactTruth, GroundTruth
-from collab.sources import Observation
+from collab.sources import Observation, StreamError
 from perception.camera import DepthFrame
 from perception.geometry import Primitives
 from perception.robot import JointState, RobotModel
 from perception.skeleton import Skeleton
+from speech.audio import AudioChunk
 
 FloatArray = np.ndarray
 
 REACH_CENTRE = np.array([0.0, 0.0, 0.31])  # [m] the shoulder: every part of the arm is within
 REACH_M = 1.2  # [m] of it (0.4 + 0.39 + 0.178 m of links and tool, plus the capsule radii)
 FINE_GAP_M = 0.3  # [m] closer than this to the reach sphere, contact is checked every tick
+
+
+class Microphone(Protocol):
+    def read(self, t: float) -> tuple[AudioChunk, ...]:
+        """The 20 ms chunks that ended by t [s]; OSError on a device error."""
+        ...
 
 
 class SimulatedCell:
@@ -48,7 +56,7 @@ class SimulatedCell:
         person: Person | None = None,
         camera: SimulatedDepthCamera | None = None,
         tracker: SimulatedSkeletonTracker | None = None,
-        microphone: SimulatedMicrophone | None = None,
+        microphone: Microphone | None = None,
         config: SessionConfig | None = None,
     ) -> None:
         self.arm = arm
@@ -84,16 +92,6 @@ class SimulatedCell:
         self._t = 0.0  # [s] of the last observation: the step `command` makes starts there
         self._steps = 0
         self._body_every = max(1, round(self.body_period_s / self.period_s))
-        self._silent = {
-            sensor: tuple(
-                (f.at_s, f.at_s + f.duration_s) for f in config.faults if f.sensor == sensor
-            )
-            for sensor in ("depth", "skeleton")
-        }
-
-    def silent(self, sensor: str, t: float) -> bool:
-        """Whether a scripted fault keeps the sensor from delivering at t [s]."""
-        return any(t0 <= t < t1 for t0, t1 in self._silent[sensor])
 
     # --- the person, sampled at the body rate and interpolated --------------------------------
 
@@ -135,19 +133,24 @@ class SimulatedCell:
         skeleton: Skeleton | None = None
         if self.camera is not None and t >= self._next_frame_t - 1e-9:
             self._next_frame_t += self.camera_period_s
-            if not self.silent("depth", t):
-                depth = self.camera.capture(t, self.moving_primitives(person))
-                self.truth.depth_frames += 1
+            depth = self.camera.capture(t, self.moving_primitives(person))
+            self.truth.depth_frames += 1
         skeleton_due = self.tracker is not None and t >= self._next_skeleton_t - 1e-9
-        if skeleton_due:
+        if self.tracker is not None and skeleton_due:
             self._next_skeleton_t += self.tracker_period_s
-        if self.tracker is not None and skeleton_due and not self.silent("skeleton", t):
             ideal, labels = (self.camera.ideal, self.camera.labels) if self.camera else (None, None)
             skeleton = self.tracker.observe(t, None if person is None else person[0], ideal, labels)
-        audio = self.microphone.read(t) if self.microphone is not None else ()
+        audio: tuple[AudioChunk, ...] = ()
+        errors: tuple[StreamError, ...] = ()
+        if self.microphone is not None:
+            try:
+                audio = self.microphone.read(t)
+            except OSError as exc:  # a device error: the other streams still arrive
+                errors = (StreamError(sensor="audio", message=f"{type(exc).__name__}: {exc}"),)
         return Observation(
-            t=t, tick=tick, joints=joints, depth=depth, skeleton=skeleton, audio=audio
-        )
+            t=t, tick=tick, joints=joints, depth=depth, skeleton=skeleton, audio=audio,
+            errors=errors,
+        )  # fmt: skip
 
     def moving_primitives(self, person: tuple[FloatArray, FloatArray] | None) -> Primitives:
         caps = self.arm.model.capsules_world(self.arm.q)

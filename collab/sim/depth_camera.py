@@ -106,6 +106,7 @@ class SimulatedDepthCamera:
         self._table = rng.standard_normal(_NOISE_TABLE_SIZE).astype(np.float32)
         k = camera.intrinsics
         self._size = k.width * k.height
+        self._last_start = -1  # the noise table offset of the last frame
         if self._size > _NOISE_TABLE_SIZE:
             raise ValueError("camera image larger than the noise table")
         self.ideal: FloatArray = self.background[0]  # the last frame without sensor errors (truth)
@@ -121,6 +122,9 @@ class SimulatedDepthCamera:
             return DepthFrame(t=t, depth=out, camera=self.camera)
         out = np.empty((k.height, k.width), dtype=np.float32)
         start = int(self._rng.integers(0, _NOISE_TABLE_SIZE - self._size))
+        if start == self._last_start:  # a real camera's noise never repeats a frame exactly
+            start = (start + 1) % (_NOISE_TABLE_SIZE - self._size)
+        self._last_start = start
         noise = self._table[start : start + self._size].reshape(k.height, k.width)
         sense(self.ideal, noise, k.fx, self.baseline_m, k.min_range_m, k.max_range_m, out)
         return DepthFrame(t=t, depth=out, camera=self.camera)

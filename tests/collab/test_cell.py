@@ -101,3 +101,24 @@ def test_the_same_seed_gives_the_same_run_with_a_person() -> None:
     for key in ("wall_time_s", "real_time_factor"):
         a.pop(key), b.pop(key)
     assert a == b
+
+
+def test_a_microphone_device_error_is_reported_and_the_other_streams_still_arrive() -> None:
+    """The cell as a driver of several devices: one device's error loses only its stream."""
+    from collab.sim.cell import build_cell
+    from perception.robot import RobotModel
+
+    class Unplugged:
+        def read(self, t: float) -> tuple[()]:
+            raise OSError(19, "No such device")
+
+    config = load_session_config("coexistence")
+    robot = RobotModel.default()
+    q0 = np.radians(np.array(config.robot.q0_deg))
+    cell = build_cell(config, nominal=robot, q0=q0, rng=np.random.default_rng(0))
+    cell.microphone = Unplugged()
+    observation = cell.read(0, 0.0)
+    assert observation.depth is not None and observation.skeleton is not None
+    assert observation.audio == ()
+    [error] = observation.errors
+    assert (error.sensor, error.message) == ("audio", "OSError: [Errno 19] No such device")

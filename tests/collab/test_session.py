@@ -44,15 +44,13 @@ def test_the_pick_and_place_cycle_goes_round() -> None:
 
 def test_the_tool_reaches_every_waypoint() -> None:
     config = load_session_config("pick_and_place").with_overrides(duration_s=12.0)
-    session = build_simulated_session(config)
     reached: list[str] = []
 
     class Texts(NullLogger):
         def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
             reached.append(text)
 
-    session.logger = Texts()
-    session.run()
+    build_simulated_session(config, logger=Texts()).run()
     names = {w.name for w in config.task.waypoints}
     assert {f"task: reached {name}" for name in names} <= set(reached)
 

@@ -1,0 +1,134 @@
+"""What a sensor's data must be before perception may see it: the checks at the boundary.
+
+Each check returns what is wrong, for the log, or None. A depth image is float32 metres of the
+camera's shape, NaN for no reading, every reading positive and within reach of the camera's range
+(noise can carry a far reading past it, never by half), with enough readings to see anything; a
+skeleton has 20 finite joints when tracked and confidences in [0, 1]; a joint state has one finite
+value per joint. Whatever fails is refused here, in one place, and the depth-space kernels never
+see it.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from perception.camera import Intrinsics
+from perception.robot import JointState
+from perception.skeleton import N_JOINTS, Skeleton
+
+FloatArray = np.ndarray
+
+FAR_FACTOR = 1.5  # [-] a reading beyond this times the camera's maximum range is no reading
+
+
+@numba.njit(cache=True)
+def _depth_counts(
+    depth: FloatArray, bits: np.ndarray, previous: np.ndarray, far_m: float
+) -> tuple[int, int, int, int, bool]:  # pragma: no cover - compiled
+    """One pass: (readings, inf, <= 0, beyond far_m, bit-identical to `previous`), and the
+    image's bits copied into `previous` for the next frame."""
+    h, w = depth.shape
+    readings = infinite = not_positive = far = 0
+    identical = True
+    for v in range(h):
+        for u in range(w):
+            b = bits[v, u]
+            if b != previous[v, u]:
+                identical = False
+                previous[v, u] = b
+            z = depth[v, u]
+            if z != z:
+                continue  # NaN: no reading
+            if z == np.inf or z == -np.inf:
+                infinite += 1
+            elif z <= 0.0:
+                not_positive += 1
+            elif z > far_m:
+                far += 1
+            else:
+                readings += 1
+    return readings, infinite, not_positive, far, identical
+
+
+class DepthCheck:
+    """Checks each depth image against the camera; remembers the last one to see a stuck camera."""
+
+    def __init__(
+        self, intrinsics: Intrinsics, *, min_readings: float, accept_identical: bool
+    ) -> None:
+        self.shape = (intrinsics.height, intrinsics.width)
+        self.far_m = FAR_FACTOR * intrinsics.max_range_m
+        self.min_readings = min_readings
+        self.accept_identical = accept_identical
+        self._previous = np.zeros(self.shape, dtype=np.uint32)
+        self._has_previous = False
+
+    def problem(self, depth: object) -> str | None:
+        if not isinstance(depth, np.ndarray):
+            return f"not an image but a {type(depth).__name__}"
+        if depth.shape != self.shape:
+            return f"an image of shape {depth.shape}; the camera's is {self.shape}"
+        if depth.dtype != np.float32:
+            return f"an image of {depth.dtype}; depth is float32 metres (NaN: no reading)"
+        image = np.ascontiguousarray(depth)
+        readings, infinite, not_positive, far, identical = _depth_counts(
+            image, image.view(np.uint32), self._previous, self.far_m
+        )
+        repeated = identical and self._has_previous
+        self._has_previous = True
+        if infinite:
+            return f"{infinite} pixels are inf (no reading is NaN)"
+        if not_positive:
+            return f"{not_positive} pixels are 0 m or less (a reading is positive; none is NaN)"
+        if far:
+            return f"{far} pixels beyond {self.far_m:g} m ({FAR_FACTOR:g} x the camera's range)"
+        if readings < self.min_readings * depth.size:
+            return (
+                f"readings in {100.0 * readings / depth.size:.1f} % of the pixels (fewer than "
+                f"{100.0 * self.min_readings:g} %): the camera sees nothing"
+            )
+        if repeated and not self.accept_identical:
+            return "the very image of the frame before (a stuck camera)"
+        return None
+
+
+def skeleton_problem(skeleton: Skeleton) -> str | None:
+    positions = np.asarray(skeleton.positions)
+    confidence = np.asarray(skeleton.confidence)
+    if positions.shape != (N_JOINTS, 3) or confidence.shape != (N_JOINTS,):
+        return (
+            f"positions {positions.shape} and confidence {confidence.shape}; a skeleton has "
+            f"({N_JOINTS}, 3) [m] and ({N_JOINTS},)"
+        )
+    if not np.issubdtype(positions.dtype, np.floating) or not np.issubdtype(
+        confidence.dtype, np.floating
+    ):
+        return f"positions of {positions.dtype}, confidence of {confidence.dtype}; both are floats"
+    if skeleton.tracked and not np.all(np.isfinite(positions)):
+        return "a tracked frame with joint positions that are not finite"
+    if not np.all((confidence >= 0.0) & (confidence <= 1.0)):
+        return "confidences outside [0, 1]"
+    return None
+
+
+@numba.njit(cache=True)
+def _finite(q: FloatArray, dq: FloatArray, tau: FloatArray) -> bool:  # pragma: no cover
+    for i in range(len(q)):
+        if not (np.isfinite(q[i]) and np.isfinite(dq[i]) and np.isfinite(tau[i])):
+            return False
+    return True
+
+
+def joint_state_problem(joints: JointState, nq: int) -> str | None:
+    q, dq, tau = (np.asarray(a) for a in (joints.q, joints.dq, joints.tau))
+    if q.shape != (nq,) or dq.shape != (nq,) or tau.shape != (nq,):
+        return f"q, dq, tau of shapes {q.shape}, {dq.shape}, {tau.shape}; the robot has {nq} joints"
+    if q.dtype != np.float64 or dq.dtype != np.float64 or tau.dtype != np.float64:
+        try:
+            q, dq, tau = (a.astype(np.float64) for a in (q, dq, tau))
+        except (TypeError, ValueError):
+            return f"a joint state of {q.dtype}, {dq.dtype}, {tau.dtype}, not numbers"
+    if not _finite(q, dq, tau):
+        return "a joint state that is not finite (NaN or inf)"
+    return None
