@@ -27,6 +27,7 @@ EVAL_MODULES: tuple[str, ...] = (
     "collab.evals.avoidance",
     "collab.evals.contact",
     "collab.evals.depth",
+    "collab.evals.faults",
     "collab.evals.gestures",
     "collab.evals.speech",
 )
