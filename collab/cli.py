@@ -76,6 +76,7 @@ def _add_run(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def _run(args: argparse.Namespace) -> int:
     from collab.progress import ProgressBar
     from collab.session import build_simulated_session
+    from collab.stopping import exit_code, stop_on_signals
 
     config = load_session_config(args.scenario).with_overrides(
         duration_s=args.duration, seed=args.seed
@@ -86,9 +87,14 @@ def _run(args: argparse.Namespace) -> int:
         # What the scenario names (robot, track, calibration) is checked here: say which scenario.
         raise CollabError(f"scenario {scenario_path(args.scenario)}: {exc}") from exc
     progress = None if args.quiet else ProgressBar(f"{config.name} {config.duration_s:g} s")
-    summary = session.run(progress=progress)
+    with stop_on_signals(session) as received:
+        summary = session.run(progress=progress)
     report(args, config.name, summary.to_json_dict())
-    return 0
+    if received:
+        print(
+            f"collab: stopped by {received[0].name} at {summary.sim_time_s:.3f} s", file=sys.stderr
+        )
+    return exit_code(received)
 
 
 def _add_group(

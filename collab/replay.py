@@ -66,6 +66,7 @@ def _replay(args: argparse.Namespace) -> int:
     from collab.progress import ProgressBar
     from collab.recording import Recording, compare_timelines, load_timeline
     from collab.session import build_simulated_session
+    from collab.stopping import exit_code, stop_on_signals
 
     if args.record is not None and args.record.resolve() == args.directory.resolve():
         raise CollabError("--record DIR must not be the recording being replayed")
@@ -83,13 +84,17 @@ def _replay(args: argparse.Namespace) -> int:
             config, logger=open_loggers(args, config), replay=recording
         )
         label = f"replay {config.name} {config.duration_s:g} s"
-        summary = session.run(progress=None if args.quiet else ProgressBar(label))
+        with stop_on_signals(session) as received:
+            summary = session.run(progress=None if args.quiet else ProgressBar(label))
         report(
             argparse.Namespace(**{**vars(args), "record": shown}),
             f"replay of {args.directory}",
             summary.to_json_dict(),
         )
         replayed = load_timeline(args.record / "timeline.csv")
+    if received:
+        print(f"collab: stopped by {received[0].name}: no comparison", file=sys.stderr)
+        return exit_code(received)
     if not recording.timeline:
         print(f"the recording holds no timeline to compare with ({len(replayed)} entries replayed)")
         return 0
