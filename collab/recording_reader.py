@@ -15,9 +15,13 @@ import cv2
 import numpy as np
 
 from collab.recording_files import (
+    AUDIO_WAV,
+    DEPTH_CSV,
     DEPTH_DIR,
+    EVENTS_CSV,
     FORMAT_VERSION,
     SESSION_TOML,
+    SKELETON_CSV,
     STREAM_FILES,
     SUMMARY_JSON,
     TIMELINE_CSV,
@@ -217,16 +221,16 @@ def _check_counts(recording: Recording, summary: dict[str, Any]) -> None:
     counts = summary.get("counts")
     if not isinstance(counts, dict):
         return
-    held = {
-        "skeleton": len(recording.skeletons),
-        "audio_samples": len(recording.audio.samples) if recording.audio else 0,
-        "depth": len(recording.depth_ticks),
-        "events": len(recording.truth_events),
-        "timeline": len(recording.timeline),
+    held = {  # what each stream's file holds
+        "skeleton": (SKELETON_CSV, len(recording.skeletons)),
+        "audio_samples": (AUDIO_WAV, len(recording.audio.samples) if recording.audio else 0),
+        "depth": (DEPTH_CSV, len(recording.depth_ticks)),
+        "events": (EVENTS_CSV, len(recording.truth_events)),
+        "timeline": (TIMELINE_CSV, len(recording.timeline)),
     }
-    for name, n in held.items():
+    for name, (file, n) in held.items():
         if name in counts and counts[name] != n:
             raise CollabError(
-                f"{recording.directory}: summary.json counts {counts[name]} {name}, the files "
-                f"hold {n}: the recording was changed after it was closed"
+                f"{recording.directory / file}: holds {n} {name}, {SUMMARY_JSON} counts "
+                f"{counts[name]}: the recording was changed after it was closed"
             )

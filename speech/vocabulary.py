@@ -109,13 +109,20 @@ def load_vocabulary(path: Path | None = None) -> Vocabulary:
     else:
         where = str(path)
         try:
-            text = path.read_text()
+            text = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise CollabError(f"vocabulary {path}: cannot read it ({exc.strerror})") from None
+        except UnicodeDecodeError as exc:
+            byte = exc.object[exc.start : exc.start + 1]
+            raise CollabError(
+                f"{where}: not a UTF-8 text file (byte {exc.start} is {byte!r})"
+            ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CollabError(f"{where}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise CollabError(f"{where}: not valid TOML (arrays or tables nested too deep)") from None
     return vocabulary_from_dict(data, source=where)
 
 
@@ -124,7 +131,7 @@ def vocabulary_from_dict(data: Mapping[str, Any], *, source: str = "<memory>") -
     unknown = set(data) - {"intents", "pronunciations"}
     if unknown:
         raise CollabError(
-            f"{source}: unknown section(s) {', '.join(sorted(unknown))}; "
+            f"{source}: unknown section(s) {', '.join(map(repr, sorted(unknown)))}; "
             "valid: [intents], [pronunciations]"
         )
     if "intents" not in data:
@@ -148,6 +155,7 @@ def _string_lists(
         if isinstance(value, str):
             value = [value]
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            raise CollabError(f"{source}: {section}.{key} must be a list of strings, got {value!r}")
+            got = repr(value) if len(repr(value)) <= 80 else repr(value)[:77] + "..."
+            raise CollabError(f"{source}: [{section}] {key!r} must be a list of strings, got {got}")
         out[key] = tuple(normalize_phrase(v) if normalize else " ".join(v.split()) for v in value)
     return out

@@ -22,11 +22,20 @@ SAMPLE_RATE_HZ = 16_000  # [Hz] the rate every recognizer here runs at
 _PCM, _FLOAT, _EXTENSIBLE = 1, 3, 0xFFFE
 _TAPS_PER_PHASE = 32  # [-] resampling filter length, in input samples at the lower rate
 _KAISER_BETA = 8.0  # [-] about 80 dB stop-band attenuation
+_MAX_RATE_HZ = 768_000  # [Hz] the highest rate read
+_MAX_UP = 640  # [-] the largest up-sampling term of rate ratio 16 kHz / rate (11.025 kHz: 640/441)
 
 
 def read_wav(path: Path) -> np.ndarray:
     """The samples of a WAV file as 16 kHz mono int16, converted where needed."""
     samples, rate = read_wav_raw(path)
+    if rate > _MAX_RATE_HZ or SAMPLE_RATE_HZ // math.gcd(rate, SAMPLE_RATE_HZ) > _MAX_UP:
+        # the resampler's filter grows with the terms of the ratio: an odd rate would take
+        # unbounded time and memory
+        raise CollabError(
+            f"{path}: a sample rate of {rate} Hz cannot be converted to 16 kHz here; use a "
+            f"common rate up to {_MAX_RATE_HZ // 1000} kHz (e.g. 8, 11.025, 22.05, 44.1, 48)"
+        )
     mono = samples.mean(axis=1) if samples.shape[1] > 1 else samples[:, 0]
     if rate != SAMPLE_RATE_HZ:
         mono = resample(mono, rate, SAMPLE_RATE_HZ)

@@ -357,7 +357,7 @@ def test_a_closed_recording_missing_rows_is_an_error(tmp_path: Path) -> None:
         writer.timeline(0.1, 100, "mode", "stopped")
     path = tmp_path / "rec" / "timeline.csv"
     path.write_text("\n".join(path.read_text().split("\n")[:2]) + "\n")
-    with pytest.raises(CollabError, match=r"summary.json counts 2 timeline, the files hold 1"):
+    with pytest.raises(CollabError, match=r"timeline.csv: holds 1 timeline, summary.json counts 2"):
         Recording.open(tmp_path / "rec")
 
 
