@@ -139,7 +139,9 @@ class Watchdogs:
     # --- what the session reports ------------------------------------------------------------
 
     def failed(self, sensor: str, t: float, cause: str, *, latched: bool = False) -> None:
-        self._note(self.watches[sensor].bad(t, cause, latched=latched))
+        # a source may report a stream the session does not watch: it is watched from then on
+        watch = self.watches.setdefault(sensor, InputWatch(sensor))
+        self._note(watch.bad(t, cause, latched=latched))
 
     def worked(self, sensor: str, t: float) -> None:
         self._note(self.watches[sensor].good(t))

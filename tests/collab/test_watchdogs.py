@@ -175,3 +175,10 @@ def test_a_device_error_of_the_audio_stream_drops_its_chunks_and_is_a_fault() ->
     [change] = dogs.take()
     assert change.cause == "audio: OSError: device unplugged"
     assert observe(dogs, 0.04, audio=(chunk,)).audio == (chunk,) and dogs.faulty == ()
+
+
+def test_an_error_of_a_stream_not_watched_is_a_fault_all_the_same() -> None:
+    dogs = Watchdogs(CONFIG, nq=7, initial_joints=joints())  # no camera, no tracker, no audio
+    error = StreamError(sensor="depth", message="USB: device not accepting address")
+    observe(dogs, 0.0, errors=(error,))
+    assert dogs.faulty == ("depth",)
