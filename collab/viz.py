@@ -170,6 +170,27 @@ class RerunLogger:
         rec = self.rec
         rec.send_blueprint(self.blueprint())
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        # what never changes is logged once, static; the scene rate then sends only poses
+        capsules = session.robot.capsules_world(np.zeros(session.robot.nq))
+        lengths, _ = capsule_poses(capsules.a, capsules.b)
+        rec.log(
+            "world/robot/links",
+            rr.Capsules3D.from_fields(lengths=lengths, radii=capsules.radius, colors=_ROBOT_COLOR),
+            static=True,
+        )
+        rec.log(
+            "world/robot/control_points",
+            rr.Points3D.from_fields(
+                radii=session.robot.control_point_radius, colors=_CONTROL_POINT_COLOR
+            ),
+            static=True,
+        )
+        rec.log("world/person/body", rr.Capsules3D.from_fields(colors=_PERSON_COLOR), static=True)
+        for entity, archetype in (
+            ("world/person/skeleton/joints", rr.Points3D.from_fields(radii=0.02)),
+            ("world/person/skeleton/bones", rr.LineStrips3D.from_fields(radii=0.006)),
+        ):
+            rec.log(entity, archetype.from_fields(colors=_SKELETON_COLOR), static=True)
         joints = list(session.robot.joint_names)
         for name in ("position", "velocity", "torque", "tracking_error"):
             rec.log(f"plots/joints/{name}", rr.SeriesLines(names=joints), static=True)
@@ -348,24 +369,14 @@ class RerunLogger:
         self._at(record.tick, record.t)
         q = record.observation.joints.q
         capsules = self.robot.capsules_world(q)
-        lengths, quats = capsule_poses(capsules.a, capsules.b)
+        _, quats = capsule_poses(capsules.a, capsules.b)
         self.rec.log(
             "world/robot/links",
-            rr.Capsules3D(
-                lengths=lengths,
-                radii=capsules.radius,
-                translations=capsules.a,
-                quaternions=quats,
-                colors=_ROBOT_COLOR,
-            ),
+            rr.Capsules3D.from_fields(translations=capsules.a, quaternions=quats),
         )
         self.rec.log(
             "world/robot/control_points",
-            rr.Points3D(
-                self.robot.control_point_positions(q),
-                radii=self.robot.control_point_radius,
-                colors=_CONTROL_POINT_COLOR,
-            ),
+            rr.Points3D.from_fields(positions=self.robot.control_point_positions(q)),
         )
         goal = self._task.goal
         if goal is not self._last_goal:
@@ -400,11 +411,10 @@ class RerunLogger:
             lengths, quats = capsule_poses(body[:, 0:3], body[:, 3:6])
             self.rec.log(
                 "world/person/body",
-                rr.Capsules3D(
-                    lengths=lengths, radii=body[:, 6], translations=body[:, 0:3], quaternions=quats,
-                    colors=_PERSON_COLOR,
+                rr.Capsules3D.from_fields(
+                    lengths=lengths, radii=body[:, 6], translations=body[:, 0:3], quaternions=quats
                 ),
-            )  # fmt: skip
+            )
         if truth.contacts:
             self.rec.log(
                 "world/contacts",
@@ -512,12 +522,9 @@ class RerunLogger:
         self._skeleton_shown = True
         T = self._camera.T_world_camera
         world = skeleton.positions @ T[:3, :3].T + T[:3, 3]
+        self.rec.log("world/person/skeleton/joints", rr.Points3D.from_fields(positions=world))
         self.rec.log(
-            "world/person/skeleton/joints", rr.Points3D(world, radii=0.02, colors=_SKELETON_COLOR)
-        )
-        self.rec.log(
-            "world/person/skeleton/bones",
-            rr.LineStrips3D(world[_BONE_INDEX], colors=_SKELETON_COLOR, radii=0.006),
+            "world/person/skeleton/bones", rr.LineStrips3D.from_fields(strips=world[_BONE_INDEX])
         )
 
     @staticmethod

@@ -35,6 +35,9 @@ FloatArray = np.ndarray
 REACH_CENTRE = np.array([0.0, 0.0, 0.31])  # [m] the shoulder: every part of the arm is within
 REACH_M = 1.2  # [m] of it (0.4 + 0.39 + 0.178 m of links and tool, plus the capsule radii)
 FINE_GAP_M = 0.3  # [m] closer than this to the reach sphere, contact is checked every tick
+#: [m] and nearer than this to the arm at the last check: between two checks at the body rate
+#: (10 ms) the robot and a hand close at most ~3.5 cm (1.5 m/s and 2 m/s), so no contact is missed
+FINE_DISTANCE_M = 0.05
 
 
 class SimulatedCell:
@@ -191,7 +194,10 @@ class SimulatedCell:
             return ()
         joints, body = person
         truth.person_joints, truth.person_capsules = joints, body
-        if not refresh and reach_gap(body, REACH_CENTRE, REACH_M) > FINE_GAP_M:
+        if not refresh and (
+            truth.distance_m > FINE_DISTANCE_M
+            or reach_gap(body, REACH_CENTRE, REACH_M) > FINE_GAP_M
+        ):
             return ()  # far from the arm: distances are refreshed at the body rate only
         robot = self.arm.model
         q = self.arm.q

@@ -1,6 +1,7 @@
 """The simulated Kinect-like depth camera: the rendered scene with the sensor's errors.
 
-Errors, all seeded:
+Errors, all seeded (the static scene's reading is made once in BACKGROUND_VARIANTS noise
+variants; each frame senses anew only where the moving bodies and their shadows are):
 - axial noise sigma(z) = 0.0012 + 0.0019 (z - 0.4)^2 m (Nguyen, Izadi and Lovell, 3DIMPVT 2012,
   Kinect v1, surfaces facing the camera);
 - depth quantised to 1 mm;
@@ -24,6 +25,11 @@ FloatArray = np.ndarray
 IntArray = np.ndarray
 
 _NOISE_TABLE_SIZE = 1 << 22  # standard normal samples drawn once; each frame reads a random slice
+#: Readings of the static scene alone, each with its own noise, made once: a frame takes one of
+#: them and senses only the rows' spans that the moving bodies (and their shadows) change. The
+#: frames go through them in a new random order each round, so any 32 frames in a row (a second
+#: at 30 Hz, what a learned background is made of by default) have independent noise.
+BACKGROUND_VARIANTS = 32
 
 
 def axial_sigma(z: FloatArray) -> FloatArray:
@@ -86,6 +92,78 @@ def sense(
                 lowest = xp
 
 
+@numba.njit(cache=True)
+def lowest_to_the_right(depth: FloatArray, focal_px: float, baseline_m: float) -> FloatArray:
+    """[px] per pixel, the least projector coordinate u - f b / z at or right of it (the state
+    of `sense`'s right-to-left scan); inf where nothing finite is there."""  # pragma: no cover
+    h, w = depth.shape
+    out = np.empty((h, w + 1))
+    fb = focal_px * baseline_m
+    for v in range(h):
+        lowest = np.inf
+        out[v, w] = lowest
+        for u in range(w - 1, -1, -1):
+            z = depth[v, u]
+            if z != np.inf:
+                lowest = min(lowest, u - fb / z)
+            out[v, u] = lowest
+    return out
+
+
+@numba.njit(cache=True)
+def sense_over_background(
+    ideal: FloatArray,
+    background: FloatArray,
+    background_reading: FloatArray,
+    background_lowest: FloatArray,
+    noise: FloatArray,
+    focal_px: float,
+    baseline_m: float,
+    z_min: float,
+    z_max: float,
+    out: FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """`sense` where the ideal depth differs from the static background's, and the background's
+    own reading elsewhere.
+
+    In a row where moving bodies are seen (columns lo..hi), a pixel left of them is shadowed
+    by them only if its projector coordinate exceeds theirs, which no pixel more than f b / z
+    (z their nearest depth) left of lo can: the row is sensed from hi down to there, starting
+    from the background's scan state right of hi; the rest of the row is the background's
+    reading. Shadows that static objects cast stay as the background reading has them.
+    """
+    h, w = ideal.shape
+    fb = focal_px * baseline_m
+    for v in range(h):
+        lo, hi, nearest = w, -1, np.inf
+        for u in range(w):
+            z = ideal[v, u]
+            if z != background[v, u]:
+                lo = min(lo, u)
+                hi = u
+                nearest = min(nearest, z)
+        if hi < 0:
+            out[v, :] = background_reading[v, :]
+            continue
+        start = max(0, lo - int(fb / nearest) - 2)
+        out[v, :start] = background_reading[v, :start]
+        out[v, hi + 1 :] = background_reading[v, hi + 1 :]
+        lowest = background_lowest[v, hi + 1]
+        for u in range(hi, start - 1, -1):
+            z = ideal[v, u]
+            if z == np.inf:
+                out[v, u] = np.nan
+                continue
+            xp = u - fb / z
+            if xp > lowest + 0.5 or z < z_min or z > z_max:
+                out[v, u] = np.nan
+            else:
+                sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4)
+                out[v, u] = np.float32(np.round((z + sigma * noise[v, u]) * 1000.0) / 1000.0)
+            if xp < lowest:
+                lowest = xp
+
+
 class SimulatedDepthCamera:
     """Renders the static scene once, then each frame the moving bodies over it, with errors."""
 
@@ -110,6 +188,18 @@ class SimulatedDepthCamera:
             raise ValueError("camera image larger than the noise table")
         self.ideal: FloatArray = self.background[0]  # the last frame without sensor errors (truth)
         self.labels: IntArray = self.background[1]  # which object each pixel sees (truth)
+        ideal = self.background[0]
+        self._background_readings = np.empty((BACKGROUND_VARIANTS, k.height, k.width), np.float32)
+        for i in range(BACKGROUND_VARIANTS if noise else 0):
+            sense(ideal, self._noise(), k.fx, baseline_m, k.min_range_m, k.max_range_m,
+                  self._background_readings[i])  # fmt: skip
+        self._background_lowest = lowest_to_the_right(ideal, k.fx, baseline_m)
+        self._variant_order: list[int] = []  # the variants this round has still to use
+
+    def _noise(self) -> FloatArray:
+        k = self.camera.intrinsics
+        start = int(self._rng.integers(0, _NOISE_TABLE_SIZE - self._size))
+        return self._table[start : start + self._size].reshape(k.height, k.width)
 
     def capture(self, t: float, moving: Primitives) -> DepthFrame:
         """A frame at time t [s] of the scene with the moving primitives (world frame) added."""
@@ -120,7 +210,12 @@ class SimulatedDepthCamera:
             out[~self.camera.in_range(out)] = np.nan
             return DepthFrame(t=t, depth=out, camera=self.camera)
         out = np.empty((k.height, k.width), dtype=np.float32)
-        start = int(self._rng.integers(0, _NOISE_TABLE_SIZE - self._size))
-        noise = self._table[start : start + self._size].reshape(k.height, k.width)
-        sense(self.ideal, noise, k.fx, self.baseline_m, k.min_range_m, k.max_range_m, out)
+        noise = self._noise()
+        if not self._variant_order:
+            self._variant_order = [int(i) for i in self._rng.permutation(BACKGROUND_VARIANTS)]
+        reading = self._background_readings[self._variant_order.pop()]
+        sense_over_background(
+            self.ideal, self.background[0], reading, self._background_lowest, noise,
+            k.fx, self.baseline_m, k.min_range_m, k.max_range_m, out,
+        )  # fmt: skip
         return DepthFrame(t=t, depth=out, camera=self.camera)

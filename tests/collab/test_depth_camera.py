@@ -85,3 +85,33 @@ def test_without_noise_the_frame_is_the_ideal_depth_in_range() -> None:
         camera=camera(), static_scene=wall_at(2.0), rng=np.random.default_rng(4), noise=False
     )
     np.testing.assert_allclose(sim.capture(0.0, Primitives.empty()).depth, 2.0, atol=1e-6)
+
+
+def test_sensing_over_the_background_reading_is_sensing_the_whole_frame() -> None:
+    """The fast path (the static scene's reading reused, the moving bodies' spans sensed anew)
+    gives the full pass's frame, pixel for pixel, on the default cell with the robot and a box."""
+    from collab.config import load_session_config
+    from collab.sim.depth_camera import lowest_to_the_right, sense, sense_over_background
+    from collab.sim.scene import scene_camera, static_scene
+    from perception.render import render_depth
+
+    config = load_session_config("coexistence")
+    view = scene_camera(config.camera)
+    k = view.intrinsics
+    background = render_depth(view, static_scene(config.scene))
+    moving = Primitives.build(
+        boxes=[(np.array([1.0, 0.2, 0.3]), np.eye(3), np.array([0.15, 0.3, 0.4]), 1)],
+        capsules=[(np.array([0.0, 0.0, 0.1]), np.array([0.4, 0.1, 0.5]), 0.07, 2)],
+    )
+    ideal, _ = render_depth(view, moving, background=background)
+    noise = np.random.default_rng(5).standard_normal((k.height, k.width)).astype(np.float32)
+    args = (noise, k.fx, 0.075, k.min_range_m, k.max_range_m)
+    full = np.empty((k.height, k.width), np.float32)
+    sense(ideal, *args, full)
+    reading = np.empty_like(full)
+    sense(background[0], *args, reading)
+    fast = np.empty_like(full)
+    lowest = lowest_to_the_right(background[0], k.fx, 0.075)
+    sense_over_background(ideal, background[0], reading, lowest, *args, fast)
+    assert np.sum(ideal != background[0]) > 1000  # the bodies are in view
+    assert np.array_equal(fast, full, equal_nan=True)
