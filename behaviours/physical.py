@@ -19,8 +19,9 @@ class HandGuiding:
     the robot never moves in a direction it cannot feel). Inside the deadband the tool stays;
     the law is continuous at its edge. The tool's orientation is held at its orientation on
     entry (w = k_R log(R_0 R^T)); the safety filter limits velocity, acceleration and jerk.
-    `released` turns true once the force has stayed inside the deadband for release_s (the
-    session fires contact_released).
+    `released` turns true once no contact has been detected for release_s (the session fires
+    contact_released): a hand that rests on the tool without pushing past the deadband still
+    guides it.
     """
 
     name = "physical"
@@ -31,7 +32,7 @@ class HandGuiding:
         admittance_m_s_n: float = 0.02,  # [m/s per N] above the deadband
         deadband_n: float = 3.0,  # [N]
         max_speed_m_s: float = 0.25,  # [m/s]
-        release_s: float = 0.5,  # [s]
+        release_s: float = 1.0,  # [s] no contact this long: let go (a regrip within it guides on)
         orientation_gain_1_s: float = 2.0,  # [1/s]
         posture: FloatArray | None = None,  # [rad] null-space posture; None: none
     ) -> None:
@@ -47,7 +48,7 @@ class HandGuiding:
 
     @property
     def released(self) -> bool:
-        """The force has been inside the deadband for release_s."""
+        """No contact has been detected for release_s."""
         return self._released
 
     def initialise(self, percepts: Percepts) -> None:
@@ -70,7 +71,8 @@ class HandGuiding:
         if contact is not None and contact.detected and contact.force is not None:
             force = np.asarray(contact.force)
         linear = self.tool_velocity(force)
-        if np.any(linear):
+        touching = contact is not None and contact.detected
+        if np.any(linear) or touching:
             self._quiet_since = None
         elif self._quiet_since is None:
             self._quiet_since = percepts.t

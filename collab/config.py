@@ -101,9 +101,11 @@ class SimConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class VizConfig:
-    scene_rate_hz: float = 30.0  # [Hz] 3D scene (robot, person, control points, targets)
+    # The defaults keep logging within the 1 kHz loop's budget on one core (README: what it
+    # reaches); each depth image costs ~2 ms to encode and ~70 kB of file.
+    scene_rate_hz: float = 20.0  # [Hz] 3D scene (robot, person, control points, targets)
     plot_rate_hz: float = 100.0  # [Hz] joint and distance plots
-    depth_rate_hz: float = 5.0  # [Hz] depth images (each about 40 kB at the default size)
+    depth_rate_hz: float = 2.0  # [Hz] depth and obstacle images, obstacle points
     depth_downsample: int = 2  # [-] log every n-th pixel of every n-th row
 
     def __post_init__(self) -> None:

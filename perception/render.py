@@ -413,7 +413,19 @@ def render_depth(
         labels = np.full((k.height, k.width), -1, dtype=np.int32)
     else:
         depth, labels = background[0].copy(), background[1].copy()
+    render_depth_into(depth, labels, camera, primitives)
+    return depth, labels
+
+
+def render_depth_into(
+    depth: FloatArray, labels: IntArray, camera: Camera, primitives: Primitives
+) -> tuple[int, int, int, int]:
+    """Draw the primitives (world frame) into existing buffers, z-buffered; returns the window
+    [u0, u1) x [v0, v1) they can have touched (empty when none), so that a caller reusing the
+    buffers over a background resets just that."""
+    k = camera.intrinsics
     p = primitives.transformed(camera.T_camera_world)
+    window = (k.width, 0, k.height, 0)
     for kind, rows, row_labels in (
         (0, p.spheres, p.sphere_labels),
         (1, p.capsules, p.capsule_labels),
@@ -421,11 +433,38 @@ def render_depth(
         (3, p.boxes, p.box_labels),
         (4, p.planes, p.plane_labels),
     ):
-        if len(rows) and kind == 1:
+        if not len(rows):
+            continue
+        if kind == 1:
             _render_capsules(rows, row_labels, depth, labels, k.fx, k.fy, k.cx, k.cy)
-        elif len(rows):
+        else:
             _render_kind(kind, rows, row_labels, depth, labels, k.fx, k.fy, k.cx, k.cy)
-    return depth, labels
+        u0, u1, v0, v1 = _kind_window(kind, rows, k.fx, k.fy, k.cx, k.cy, k.width, k.height)
+        window = (min(window[0], u0), max(window[1], u1), min(window[2], v0), max(window[3], v1))
+    return window
+
+
+@numba.njit(cache=True)
+def _kind_window(
+    kind: int, rows: FloatArray, fx: float, fy: float, cx: float, cy: float, w: int, h: int
+) -> tuple[int, int, int, int]:  # pragma: no cover - compiled
+    """The union of the windows `_render_kind` and `_render_capsules` cast for these rows."""
+    lo = np.empty(3)
+    hi = np.empty(3)
+    u0, u1, v0, v1 = w, 0, h, 0
+    for i in range(rows.shape[0]):
+        row = rows[i]
+        if kind == 4:
+            a0, a1, a2, a3 = 0, w, 0, h
+        elif kind == 0:
+            a0, a1, a2, a3 = _sphere_window(row[0], row[1], row[2], row[3], fx, fy, cx, cy, w, h)
+        elif kind == 1:
+            a0, a1, a2, a3 = _capsule_window(row, fx, fy, cx, cy, w, h)
+        else:
+            _bounds(1 if kind == 2 else kind, row, lo, hi)
+            a0, a1, a2, a3 = _window(lo, hi, fx, fy, cx, cy, w, h)
+        u0, u1, v0, v1 = min(u0, a0), max(u1, a1), min(v0, a2), max(v1, a3)
+    return u0, u1, v0, v1
 
 
 @numba.njit(cache=True)

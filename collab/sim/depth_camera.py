@@ -19,7 +19,7 @@ import numpy as np
 
 from perception.camera import Camera, DepthFrame
 from perception.geometry import Primitives
-from perception.render import render_depth
+from perception.render import render_depth, render_depth_into
 
 FloatArray = np.ndarray
 IntArray = np.ndarray
@@ -122,9 +122,10 @@ def sense_over_background(
     z_min: float,
     z_max: float,
     out: FloatArray,
+    window: tuple[int, int, int, int],
 ) -> None:  # pragma: no cover - compiled
     """`sense` where the ideal depth differs from the static background's, and the background's
-    own reading elsewhere.
+    own reading elsewhere. `window` [u0, u1) x [v0, v1) holds every pixel where they differ.
 
     In a row where moving bodies are seen (columns lo..hi), a pixel left of them is shadowed
     by them only if its projector coordinate exceeds theirs, which no pixel more than f b / z
@@ -134,9 +135,13 @@ def sense_over_background(
     """
     h, w = ideal.shape
     fb = focal_px * baseline_m
+    u0, u1, v0, v1 = window
     for v in range(h):
         lo, hi, nearest = w, -1, np.inf
-        for u in range(w):
+        if v < v0 or v >= v1:
+            out[v, :] = background_reading[v, :]
+            continue
+        for u in range(u0, u1):
             z = ideal[v, u]
             if z != background[v, u]:
                 lo = min(lo, u)
@@ -186,8 +191,11 @@ class SimulatedDepthCamera:
         self._size = k.width * k.height
         if self._size > _NOISE_TABLE_SIZE:
             raise ValueError("camera image larger than the noise table")
-        self.ideal: FloatArray = self.background[0]  # the last frame without sensor errors (truth)
-        self.labels: IntArray = self.background[1]  # which object each pixel sees (truth)
+        # The last frame without sensor errors (truth) and which object each pixel sees: buffers
+        # the next capture overwrites (copy them to keep them).
+        self.ideal: FloatArray = self.background[0].copy()
+        self.labels: IntArray = self.background[1].copy()
+        self._window = (0, 0, 0, 0)  # [px] where the last capture drew over the background
         ideal = self.background[0]
         self._background_readings = np.empty((BACKGROUND_VARIANTS, k.height, k.width), np.float32)
         for i in range(BACKGROUND_VARIANTS if noise else 0):
@@ -204,7 +212,10 @@ class SimulatedDepthCamera:
     def capture(self, t: float, moving: Primitives) -> DepthFrame:
         """A frame at time t [s] of the scene with the moving primitives (world frame) added."""
         k = self.camera.intrinsics
-        self.ideal, self.labels = render_depth(self.camera, moving, background=self.background)
+        u0, u1, v0, v1 = self._window
+        self.ideal[v0:v1, u0:u1] = self.background[0][v0:v1, u0:u1]
+        self.labels[v0:v1, u0:u1] = self.background[1][v0:v1, u0:u1]
+        self._window = render_depth_into(self.ideal, self.labels, self.camera, moving)
         if not self.noise:
             out = self.ideal.astype(np.float32)
             out[~self.camera.in_range(out)] = np.nan
@@ -216,6 +227,6 @@ class SimulatedDepthCamera:
         reading = self._background_readings[self._variant_order.pop()]
         sense_over_background(
             self.ideal, self.background[0], reading, self._background_lowest, noise,
-            k.fx, self.baseline_m, k.min_range_m, k.max_range_m, out,
+            k.fx, self.baseline_m, k.min_range_m, k.max_range_m, out, self._window,
         )  # fmt: skip
         return DepthFrame(t=t, depth=out, camera=self.camera)

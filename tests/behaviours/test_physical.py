@@ -62,16 +62,20 @@ def test_the_speed_is_capped(robot: RobotModel) -> None:
     np.testing.assert_allclose(command.tool_twist[3:], 0.0, atol=1e-12)  # orientation held
 
 
-def test_released_only_after_the_force_stays_in_the_deadband(robot: RobotModel) -> None:
+def test_released_only_after_no_contact_for_release_s(robot: RobotModel) -> None:
+    """A hand resting on the tool (a detected contact inside the deadband) still guides it."""
     guide = HandGuiding(deadband_n=3.0, release_s=0.5)
     guide.initialise(percepts(robot, 0.0, Q0, None))
-    push = np.array([10.0, 0.0, 0.0])
-    for t, force in ((0.0, push), (0.2, None), (0.6, np.array([1.0, 0, 0])), (0.69, None)):
-        guide.update(percepts(robot, t, Q0, force))
+    push, rest = np.array([10.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    for t, force in ((0.0, push), (0.2, None), (0.6, rest), (1.0, rest), (1.09, None)):
+        command = guide.update(percepts(robot, t, Q0, force))
         assert not guide.released
-    guide.update(percepts(robot, 0.71, Q0, None))
+    np.testing.assert_allclose(command.tool_twist[:3], 0.0)  # resting: the tool stays
+    guide.update(percepts(robot, 1.58, Q0, None))
+    assert not guide.released
+    guide.update(percepts(robot, 1.6, Q0, None))  # 0.5 s without a contact since 1.09 s
     assert guide.released
-    guide.update(percepts(robot, 0.8, Q0, push))  # a new push: guiding again
+    guide.update(percepts(robot, 1.7, Q0, push))  # a new push: guiding again
     assert not guide.released
 
 

@@ -75,7 +75,7 @@ def test_the_recording_has_every_entity_at_its_rate(run_dir: Path) -> None:
     assert rows["/plots/joints/position"] == 600  # 6 s at 100 Hz
     assert rows["/plots/joints/torque"] == 600
     assert rows["/plots/mode"] == 600
-    assert rows["/world/robot/links"] == pytest.approx(6 * 30, abs=3)  # every 33 ticks
+    assert rows["/world/robot/links"] == pytest.approx(6 * 20, abs=3)  # every 50 ticks
     assert rows["/world/robot/control_points"] == rows["/world/robot/links"]
     assert rows["/events"] >= 2  # the two transitions, plus task events
 

@@ -93,7 +93,7 @@ def test_sensing_over_the_background_reading_is_sensing_the_whole_frame() -> Non
     from collab.config import load_session_config
     from collab.sim.depth_camera import lowest_to_the_right, sense, sense_over_background
     from collab.sim.scene import scene_camera, static_scene
-    from perception.render import render_depth
+    from perception.render import render_depth, render_depth_into
 
     config = load_session_config("coexistence")
     view = scene_camera(config.camera)
@@ -103,7 +103,13 @@ def test_sensing_over_the_background_reading_is_sensing_the_whole_frame() -> Non
         boxes=[(np.array([1.0, 0.2, 0.3]), np.eye(3), np.array([0.15, 0.3, 0.4]), 1)],
         capsules=[(np.array([0.0, 0.0, 0.1]), np.array([0.4, 0.1, 0.5]), 0.07, 2)],
     )
-    ideal, _ = render_depth(view, moving, background=background)
+    ideal, labels = background[0].copy(), background[1].copy()
+    window = render_depth_into(ideal, labels, view, moving)
+    np.testing.assert_array_equal(ideal, render_depth(view, moving, background=background)[0])
+    u0, u1, v0, v1 = window
+    outside = np.ones(ideal.shape, bool)
+    outside[v0:v1, u0:u1] = False
+    assert np.array_equal(ideal[outside], background[0][outside])  # the window holds the bodies
     noise = np.random.default_rng(5).standard_normal((k.height, k.width)).astype(np.float32)
     args = (noise, k.fx, 0.075, k.min_range_m, k.max_range_m)
     full = np.empty((k.height, k.width), np.float32)
@@ -112,6 +118,6 @@ def test_sensing_over_the_background_reading_is_sensing_the_whole_frame() -> Non
     sense(background[0], *args, reading)
     fast = np.empty_like(full)
     lowest = lowest_to_the_right(background[0], k.fx, 0.075)
-    sense_over_background(ideal, background[0], reading, lowest, *args, fast)
+    sense_over_background(ideal, background[0], reading, lowest, *args, fast, window)
     assert np.sum(ideal != background[0]) > 1000  # the bodies are in view
     assert np.array_equal(fast, full, equal_nan=True)

@@ -31,7 +31,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]
     the tool (intentional contact, physical), lets go (contactless); a person throughout."""
     folder = tmp_path_factory.mktemp("review")
     rrd, summary = folder / "hg.rrd", folder / "hg.json"
-    args = ["run", "hand_guiding", "--duration", "8.5", "--quiet"]
+    args = ["run", "hand_guiding", "--duration", "9.0", "--quiet"]
     assert main([*args, "--save", str(rrd), "--summary", str(summary)]) == 0
     return rrd, json.loads(summary.read_text())
 
@@ -135,7 +135,7 @@ def test_review_with_text_prints_and_spawns_no_viewer_even_with_a_display(
     assert headless == []
     out = capsys.readouterr().out
     assert out == format_timeline(read_timeline(rrd))
-    assert "session end: 8500 ticks, 8.500 s" in out
+    assert "session end: 9000 ticks, 9.000 s" in out
 
 
 def test_review_headless_prints_the_timeline(
@@ -144,7 +144,7 @@ def test_review_headless_prints_the_timeline(
     rrd, _ = run
     assert main(["review", str(rrd)]) == 0
     assert headless == []
-    assert capsys.readouterr().out.startswith(f"{rrd} (hand_guiding): 8.500 s\nmodes:\n")
+    assert capsys.readouterr().out.startswith(f"{rrd} (hand_guiding): 9.000 s\nmodes:\n")
 
 
 def test_review_with_a_display_opens_the_viewer_on_the_file(
@@ -191,7 +191,7 @@ def test_json_holds_the_same_timeline(
     assert [(m["mode"], round(m["t"], 3), m["cause"]) for m in data["modes"]] == summary_modes(
         summary
     )
-    assert data["name"] == "hand_guiding" and data["duration_s"] == pytest.approx(8.5)
+    assert data["name"] == "hand_guiding" and data["duration_s"] == pytest.approx(9.0)
     timeline = read_timeline(rrd)
     assert data["counts"] == {
         "gestures": 0, "utterances": 0, "rejected_utterances": 0,
