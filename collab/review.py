@@ -94,6 +94,14 @@ class Timeline:
         return sum(1 for e in self.entries if e.kind == kind)
 
     @property
+    def gestures(self) -> tuple[Entry, ...]:
+        """Recognised gestures (`gesture NAME at T s ...`), not the notes about them (`gesture
+        NAME ignored: ...`)."""
+        return tuple(
+            e for e in self.entries if e.kind == "gesture" and e.text.split()[2:3] == ["at"]
+        )
+
+    @property
     def contacts(self) -> tuple[Entry, ...]:
         """Contact onsets (`contact detected ...`), not releases."""
         return tuple(e for e in self.entries if e.text.startswith("contact detected"))
@@ -266,9 +274,7 @@ def format_timeline(timeline: Timeline) -> str:
         out.append("  (no mode transitions and no mode plot)")
     spent = ", ".join(f"{m} {s:.3f} s" for m, s in timeline.time_in_mode().items())
     out.append(f"time in mode: {spent or 'unknown'}")
-    gestures = Counter(
-        e.text.split()[1] for e in timeline.entries if e.kind == "gesture" and " " in e.text.strip()
-    )
+    gestures = Counter(e.text.split()[1] for e in timeline.gestures)
     links = Counter(
         e.text.split(" on ", 1)[1].split(",")[0] for e in timeline.contacts if " on " in e.text
     )
@@ -323,7 +329,7 @@ def timeline_json(timeline: Timeline) -> dict[str, Any]:
         ],
         "time_in_mode_s": timeline.time_in_mode(),
         "counts": {
-            "gestures": timeline.count("gesture"),
+            "gestures": len(timeline.gestures),
             "utterances": timeline.count("voice"),
             "rejected_utterances": timeline.rejected_utterances,
             "contacts": len(timeline.contacts),

@@ -207,7 +207,8 @@ def test_json_holds_the_same_timeline(
 
 
 def test_gestures_utterances_and_lines_of_unknown_kinds_are_listed(tmp_path: Path) -> None:
-    """Lines are parsed by their leading word; any other line is shown as logged, at its time."""
+    """Lines are parsed by their leading word; any other line is shown as logged, at its time;
+    a note about a gesture (ignored) is no gesture of its own."""
     path = tmp_path / "kinds.rrd"
     rec = rr.RecordingStream("collab")
     rec.save(str(path))
@@ -217,6 +218,7 @@ def test_gestures_utterances_and_lines_of_unknown_kinds_are_listed(tmp_path: Pat
         (1.25, 'voice "stop please" -> stop (confidence 0.82)'),
         (1.5, 'voice rejected "bed" (confidence 0.31)'),
         (2.0, "fusion: point + 'put it there' -> place at (0.50, 0.10, 0.00) m"),
+        (2.1, "gesture point ignored: a hand is at the robot (0.13 m from the tool)"),
         (2.5, "fault: depth camera silent for 0.5 s"),
         (3.0, "something new: the kind nobody has written a parser for"),
         (3.0, "contact detected on link_7, 12.3 N"),
