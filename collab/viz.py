@@ -16,8 +16,15 @@ Entity tree (design brief section 10):
   plots/depth_space/distance   each control point's depth-space distance [m], plot rate
   plots/truth/distance         true robot-person distance [m]; plots/truth/control_points each
   plots/mode                   the mode's index (see the series name), plot rate
+  plots/avoidance/...          the safety filter's task velocity, repulsion, commands and bounds
+  plots/contact/...            the momentum residual, its thresholds, detected (0/1)
+  plots/audio/level_db         the microphone's RMS level [dBFS], one value per 20 ms chunk
+  world/targets/point          the pointed target and its ray (each point gesture)
+  world/contact/{force,point}  the estimated contact force at its point; true_force the truth
   events                       TextLog: mode transitions with their cause, task events, contacts,
-                               and `session end: N ticks, T s` when the logger closes
+                               gestures, utterances (text, intent or rejection, confidence),
+                               fusion and contactless notes, and `session end: N ticks, T s`
+                               when the logger closes
 Timelines: `time` (duration, s) and `tick` (sequence). Plots are buffered and sent in columns,
 so logging costs the 1 kHz loop little; the 3D scene is logged at its own lower rate.
 """
@@ -43,6 +50,7 @@ from perception.depth_perception import DepthPercept
 from perception.errors import CollabError
 from perception.robot import RobotModel
 from perception.skeleton import BONES, JOINT_NAMES, Skeleton
+from speech.endpointer import level_db
 
 if TYPE_CHECKING:
     from collab.session import Session, Summary, TickRecord
@@ -264,6 +272,9 @@ class RerunLogger:
             self._distance = _Columns("plots/truth/distance", 1)
             self._cp_distance = _Columns("plots/truth/control_points", len(names))
             self._columns += [self._distance, self._cp_distance]
+        rec.log(AUDIO_LEVEL, rr.SeriesLines(names=["audio level [dBFS]"]), static=True)
+        self._audio_level = _Columns(AUDIO_LEVEL, 1)  # one row per 20 ms chunk, at its start
+        self._columns.append(self._audio_level)
 
     def log_tick(self, record: TickRecord) -> None:
         tick, t = record.tick, record.t
@@ -300,6 +311,9 @@ class RerunLogger:
             if full:
                 for columns in self._columns:
                     columns.flush(self.rec)
+        for chunk in record.observation.audio:
+            if self._audio_level.add(tick, chunk.t, np.array([level_db(chunk)])):
+                self._audio_level.flush(self.rec)
         if record.depth is not None:
             self._depth_percept = record.depth
         contact = self._perception.contact
@@ -549,6 +563,7 @@ class RerunLogger:
                     ),
                     rrb.TimeSeriesView(origin="plots/truth", name="true distances [m]"),
                     rrb.TimeSeriesView(origin="plots/mode", name="mode"),
+                    rrb.TimeSeriesView(origin="plots/audio", name="audio level [dBFS]"),
                 ),
                 rrb.TextLogView(origin="events", name="events"),
                 column_shares=[3, 2, 1],
@@ -726,8 +741,9 @@ def log_pointing(
 
 
 # --- speech ---------------------------------------------------------------------------------------
-# Voice events as TextLog lines and the audio level as a plot, for the session to call (not wired
-# in yet). Times are the stream's `t` [s] on the `time` timeline, plus `tick` where given.
+# Voice events as TextLog lines and the audio level as a plot (RerunLogger logs both for the
+# session; these functions serve other streams too). Times are the stream's `t` [s] on the
+# `time` timeline, plus `tick` where given.
 
 if TYPE_CHECKING:
     from speech.audio import AudioChunk
@@ -760,8 +776,6 @@ def log_audio_levels(
     rec: rr.RecordingStream, chunks: Sequence[AudioChunk], *, ticks: Sequence[int] | None = None
 ) -> None:
     """Log the RMS level [dBFS] of each chunk as one plot, sent as columns."""
-    from speech.endpointer import level_db
-
     if not chunks:
         return
     rec.log(AUDIO_LEVEL, rr.SeriesLines(names=["audio level [dBFS]"]), static=True)

@@ -50,3 +50,20 @@ def test_utterances_and_the_audio_level_are_logged(tmp_path: Path) -> None:
     levels = read(path, AUDIO_LEVEL, "Scalars:scalars")
     assert len(levels) == 50
     assert levels == pytest.approx([-20.0] * 50, abs=0.01)
+
+
+def test_a_session_logs_the_microphone_level_and_what_was_said(tmp_path: Path) -> None:
+    """The guiding scenario's first 2.5 s: room noise at -55 dBFS, "start collaboration" at
+    0.5 s; the .rrd holds one level per 20 ms chunk and the utterance's line."""
+    from collab.cli import main
+
+    path = tmp_path / "g.rrd"
+    assert main(["run", "guiding", "--duration", "2.5", "--save", str(path), "--quiet"]) == 0
+    levels = np.array(read(path, AUDIO_LEVEL, "Scalars:scalars"), dtype=float)
+    assert len(levels) == pytest.approx(2.5 / 0.02, abs=2)
+    assert np.median(levels) == pytest.approx(-55.0, abs=3.0)  # the noise floor
+    assert levels.max() > -40.0  # the speech
+    texts = read(path, SPEECH_EVENTS, "TextLog:text")
+    assert any(
+        str(t).startswith("voice: 'start collaboration' -> start_collaboration") for t in texts
+    )
