@@ -35,7 +35,7 @@ import math
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
@@ -131,6 +131,49 @@ class _Columns:
         self.n = 0
 
 
+class _SceneRows:
+    """Scene frames of one entity (rows of one archetype's changing fields), sent to Rerun as
+    columns every `capacity` frames: one call instead of one a frame, for a 3D view that lags
+    a live viewer by at most that many frames."""
+
+    def __init__(self, path: str, archetype: Any, capacity: int) -> None:
+        self.path = path
+        self.archetype = archetype
+        self.capacity = capacity
+        self.ticks: list[int] = []
+        self.times: list[float] = []
+        self.fields: dict[str, list[FloatArray]] = {}
+
+    def add(self, rec: rr.RecordingStream, tick: int, t: float, **fields: FloatArray) -> None:
+        self.ticks.append(tick)
+        self.times.append(t)
+        for name, values in fields.items():
+            self.fields.setdefault(name, []).append(np.asarray(values))
+        if len(self.ticks) >= self.capacity:
+            self.flush(rec)
+
+    def flush(self, rec: rr.RecordingStream) -> None:
+        if not self.ticks:
+            return
+        lengths = [len(v) for v in next(iter(self.fields.values()))]
+        columns = self.archetype.columns(
+            **{name: np.concatenate(rows) for name, rows in self.fields.items()}
+        ).partition(lengths)
+        rec.send_columns(
+            self.path,
+            indexes=[
+                rr.TimeColumn("tick", sequence=np.array(self.ticks, dtype=np.int64)),
+                rr.TimeColumn("time", duration=np.array(self.times)),
+            ],
+            columns=columns,
+        )
+        self.ticks, self.times, self.fields = [], [], {}
+
+
+#: [frames] scene frames buffered per entity before they are sent (0.5 s at 20 Hz)
+SCENE_BATCH = 10
+
+
 class RerunLogger:
     """The session's logger to a `.rrd` file and/or a spawned viewer."""
 
@@ -146,6 +189,8 @@ class RerunLogger:
     ) -> None:
         self.config = config
         self.scene_every = max(1, round(1.0 / (config.scene_rate_hz * control_period_s)))
+        self._scene_period_s = self.scene_every * control_period_s  # [s]
+        self._skeleton_t = -math.inf  # [s] of the last skeleton logged
         self.plot_every = max(1, round(1.0 / (config.plot_rate_hz * control_period_s)))
         self.rec = rr.RecordingStream(application_id)
         self.rec.send_recording_name(recording_name)
@@ -159,6 +204,7 @@ class RerunLogger:
             self.rec.set_sinks(*sinks)
         self.robot: RobotModel | None = None
         self._columns: list[_Columns] = []
+        self._scene_rows: list[_SceneRows] = []
         self._closed = False
         self._camera: Camera | None = None
         self._depth_every_s = math.inf if config.depth_rate_hz == 0 else 1.0 / config.depth_rate_hz
@@ -194,6 +240,14 @@ class RerunLogger:
             static=True,
         )
         rec.log("world/person/body", rr.Capsules3D.from_fields(colors=_PERSON_COLOR), static=True)
+        rec.log("world/repulsion", rr.Arrows3D.from_fields(colors=_REPULSION_COLOR), static=True)
+        self._links = _SceneRows("world/robot/links", rr.Capsules3D, SCENE_BATCH)
+        self._control_point_rows = _SceneRows(
+            "world/robot/control_points", rr.Points3D, SCENE_BATCH
+        )
+        self._body = _SceneRows("world/person/body", rr.Capsules3D, SCENE_BATCH)
+        self._repulsion_rows = _SceneRows("world/repulsion", rr.Arrows3D, SCENE_BATCH)
+        self._scene_rows = [self._links, self._control_point_rows, self._body, self._repulsion_rows]
         for entity, archetype in (
             ("world/person/skeleton/joints", rr.Points3D.from_fields(radii=0.02)),
             ("world/person/skeleton/bones", rr.LineStrips3D.from_fields(radii=0.006)),
@@ -360,6 +414,8 @@ class RerunLogger:
         self._closed = True
         for columns in self._columns:
             columns.flush(self.rec)
+        for rows in self._scene_rows:
+            rows.flush(self.rec)
         if self._last_tick is not None:
             # the run's length, which no other entity holds exactly (plots stop at the last
             # sample); logged at the end of the last tick, as the summary's sim_time_s
@@ -384,13 +440,10 @@ class RerunLogger:
         q = record.observation.joints.q
         capsules = self.robot.capsules_world(q)
         _, quats = capsule_poses(capsules.a, capsules.b)
-        self.rec.log(
-            "world/robot/links",
-            rr.Capsules3D.from_fields(translations=capsules.a, quaternions=quats),
-        )
-        self.rec.log(
-            "world/robot/control_points",
-            rr.Points3D.from_fields(positions=self.robot.control_point_positions(q)),
+        tick, t = record.tick, record.t
+        self._links.add(self.rec, tick, t, translations=capsules.a, quaternions=quats)
+        self._control_point_rows.add(
+            self.rec, tick, t, positions=self.robot.control_point_positions(q)
         )
         goal = self._task.goal
         if goal is not self._last_goal:
@@ -404,30 +457,33 @@ class RerunLogger:
         percept = self._depth_percept
         if percept is not None:
             pushed = np.linalg.norm(percept.repulsive_pivot, axis=1) > 1e-4
-            self.rec.log(
-                "world/repulsion",
-                rr.Arrows3D(
-                    origins=self._control_points(q)[pushed],
-                    vectors=percept.repulsive_pivot[pushed] * REPULSION_ARROW_M_PER_M_S,
-                    colors=_REPULSION_COLOR,
-                ),
+            self._repulsion_rows.add(
+                self.rec,
+                tick,
+                t,
+                origins=self._control_points(q)[pushed],
+                vectors=percept.repulsive_pivot[pushed] * REPULSION_ARROW_M_PER_M_S,
             )
         truth = record.truth
         if truth is None or not self._has_person:
             return
         if truth.person_capsules is None:
             if self._person_shown:
+                self._body.flush(self.rec)
                 self.rec.log("world/person/body", rr.Clear(recursive=False))
             self._person_shown = False
         else:
             self._person_shown = True
             body = truth.person_capsules
             lengths, quats = capsule_poses(body[:, 0:3], body[:, 3:6])
-            self.rec.log(
-                "world/person/body",
-                rr.Capsules3D.from_fields(
-                    lengths=lengths, radii=body[:, 6], translations=body[:, 0:3], quaternions=quats
-                ),
+            self._body.add(
+                self.rec,
+                tick,
+                t,
+                lengths=lengths,
+                radii=body[:, 6],
+                translations=body[:, 0:3],
+                quaternions=quats,
             )
         if truth.contacts:
             self.rec.log(
@@ -533,7 +589,10 @@ class RerunLogger:
                 self.rec.log("world/person/skeleton", rr.Clear(recursive=True))
             self._skeleton_shown = False
             return
+        if self._skeleton_shown and skeleton.t < self._skeleton_t + self._scene_period_s - 1e-9:
+            return  # a tracker faster than the scene rate: the scene's rate is enough to see
         self._skeleton_shown = True
+        self._skeleton_t = skeleton.t
         T = self._camera.T_world_camera
         world = skeleton.positions @ T[:3, :3].T + T[:3, 3]
         self.rec.log("world/person/skeleton/joints", rr.Points3D.from_fields(positions=world))
