@@ -255,12 +255,12 @@ class ScriptedFaultConfig:
 class WatchdogConfig:
     """The limits of the input checks (docs/faults.md): past them an input is faulty."""
 
-    # depth: the camera runs at 30 Hz, so two frame periods
-    depth_timeout_s: float = 2.0 / 30.0  # [s] no good frame for this long: one frame missed
+    # depth: the camera runs at 30 Hz, so two frame periods (one missed frame stays within it)
+    depth_timeout_s: float = 2.0 / 30.0  # [s] no good frame for longer than this: faulty
     depth_max_age_s: float = 2.0 / 30.0  # [s] a frame older than this when it arrives is late
     depth_min_readings: float = 0.05  # [-] share of pixels with a reading; fewer: blind
     # a real camera's noise never repeats an image exactly: the same image again is a stuck
-    # camera (a simulated camera without noise accepts it, as this would)
+    # camera (the session accepts it from a simulated camera without noise)
     depth_accept_identical: bool = False
     # skeleton: the tracker reports every frame at 30 Hz, tracked or not: three frame periods
     skeleton_timeout_s: float = 0.1  # [s]
