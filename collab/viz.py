@@ -4,6 +4,8 @@ Entity tree (design brief section 10):
   world/robot/links            Capsules3D, the collision capsules, at the scene rate
   world/robot/control_points   Points3D with the control points' radii
   world/task/waypoints         Points3D, static; world/task/goal the current goal
+  world/contactless/goal       Points3D: where contactless collaboration takes the tool, labelled
+                               with what it is doing (going, handing over, following, ...)
   world/person/body            Capsules3D, the person's true body (simulation), scene rate
   world/person/skeleton        Points3D + LineStrips3D: the tracker's skeleton, as it arrives
   world/camera                 Transform3D (static); world/camera/image Pinhole (static)
@@ -43,6 +45,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
+from behaviours.contactless import Contactless
 from collab.config import VizConfig
 from collab.modes import Mode, ModeChange
 from perception.camera import Camera, DepthFrame
@@ -280,6 +283,8 @@ class RerunLogger:
         self._mode = _Columns("plots/mode", 1)
         self._columns = [self._position, self._velocity, self._torque, self._error, self._mode]
         self._task = session.task
+        self._contactless = session.behaviours.get(Mode.CONTACTLESS)
+        self._contactless_goal: tuple[str, tuple[float, ...]] | None = None
         self._has_person = session.cell is not None and session.cell.person is not None
         if session.cell is not None and session.cell.camera is not None:
             self._log_camera(session.cell.camera.camera)
@@ -454,6 +459,7 @@ class RerunLogger:
                     [goal.position_m], radii=0.025, colors=(255, 60, 60), labels=[goal.name]
                 ),
             )
+        self._log_contactless_goal(record.mode)
         percept = self._depth_percept
         if percept is not None:
             pushed = np.linalg.norm(percept.repulsive_pivot, axis=1) > 1e-4
@@ -501,6 +507,28 @@ class RerunLogger:
         elif self._contacts_shown:
             self.rec.log("world/contacts", rr.Clear(recursive=False))
             self._contacts_shown = False
+
+    def _log_contactless_goal(self, mode: Mode) -> None:
+        """Where contactless collaboration is taking the tool, labelled with what it is doing;
+        logged when it changes (to the centimetre), cleared outside the mode."""
+        behaviour = self._contactless
+        key = None
+        if (
+            mode is Mode.CONTACTLESS
+            and isinstance(behaviour, Contactless)
+            and behaviour.goal_m is not None
+        ):
+            key = (behaviour.state.value, tuple(float(x) for x in np.round(behaviour.goal_m, 2)))
+        if key == self._contactless_goal:
+            return
+        self._contactless_goal = key
+        if key is None:
+            self.rec.log("world/contactless/goal", rr.Clear(recursive=False))
+            return
+        self.rec.log(
+            "world/contactless/goal",
+            rr.Points3D([key[1]], radii=0.02, colors=(60, 160, 255), labels=[key[0]]),
+        )
 
     def _log_camera(self, camera: Camera) -> None:
         self._camera = camera
