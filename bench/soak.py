@@ -27,10 +27,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from collab.config import SessionConfig
-from collab.session import Logger, Session, build_simulated_session
-from collab.sim.settings import HumanConfig, MotionConfig
-from collab.tick_times import PHASES, TickTimes
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # this checkout's collab, whatever is installed
+
+from collab.config import SessionConfig  # noqa: E402
+from collab.session import Logger, Session, build_simulated_session  # noqa: E402
+from collab.sim.settings import HumanConfig, MotionConfig  # noqa: E402
+from collab.tick_times import PHASES, TickTimes  # noqa: E402
 
 BUDGET_S = 0.001  # [s] one control period at 1 kHz
 GROWTH_LIMIT_MB = 50.0
