@@ -7,7 +7,7 @@ frequent words that sound nearly like a command (one phone substituted: "stock" 
 An out-of-vocabulary word then has a better match than the nearest command. Words one phone
 longer or shorter ("stomp", "bright", "resumed") are not taken: measured, they stole a command
 from its speaker far more often than they caught an out-of-vocabulary word. Homophones of
-command words ("write" for "right") are left out: no acoustics can tell them.
+one-word commands ("write" for "right") are left out: no acoustics can tell them.
 """
 
 from __future__ import annotations
@@ -58,8 +58,14 @@ def garbage_words(
     frequent: int,  # [words] the most frequent words taken
     near_pool: int,  # [words] near misses are looked for among this many most frequent words
 ) -> list[str]:
-    """Frequent words and near misses of the commands, without command words or homophones."""
-    command_prons = {p for w in vocabulary.words for p in lexicon.pronunciations.get(w, ()) if p}
+    """Frequent words and near misses of the commands, without one-word commands or homophones.
+
+    A garbage word is an alternative for a whole utterance, so a word that is only a part of
+    longer phrases ("go" of "go there", "start" of "start collaboration") stays garbage: said
+    alone, it is not a command.
+    """
+    singles = {phrase for phrase in vocabulary.phrases if " " not in phrase}
+    command_prons = {p for w in singles for p in lexicon.pronunciations.get(w, ()) if p}
     # A near miss is measured against the single-word phrases and the longer words of phrases
     # (three phones or more): the neighbours of "it" or "me" are half the dictionary.
     targets = {
@@ -72,7 +78,7 @@ def garbage_words(
     out: list[str] = []
     for rank, word in enumerate(lexicon.ranked()[:near_pool]):
         prons = lexicon.pronunciations.get(word, ())
-        if word in vocabulary.words or any(p in command_prons for p in prons):
+        if word in singles or any(p in command_prons for p in prons):
             continue
         if rank < frequent or any(one_substitution_apart(p, t) for p in prons for t in targets):
             out.append(word)

@@ -1,6 +1,6 @@
 """Make the speech corpus: every default phrase and out-of-vocabulary words in synthetic voices.
 
-    python recordings/speech/make_corpus.py [OUT] [--seed N]
+    python recordings/speech/make_corpus.py [OUT] [--seed N] [--keep]
 
 Needs espeak-ng, flite, festival and sox (Debian: `apt-get install espeak-ng flite festival
 festvox-kallpc16k festvox-us-slt-hts sox`). Writes one folder per spoken label (the Speech
@@ -8,6 +8,10 @@ Commands layout: a phrase of the vocabulary with `_` for spaces, or an out-of-vo
 phrase) of 16 kHz mono PCM16 WAVs with the silence trimmed, and the noise file
 `_background_noise_/cell.wav` from which `collab eval speech --snr` makes the noisy copies.
 OUT defaults to this folder (what the repository holds).
+
+The synthesizers' output changes with their versions (espeak-ng's did between Debian builds), and
+the negatives that the repository holds got their voices from an earlier order of NEGATIVES; so
+the corpus is grown with `--keep`, which makes only the labels that have no WAVs yet.
 """
 
 from __future__ import annotations
@@ -58,6 +62,11 @@ NEGATIVES = (
     "police", "relief", "handle", "collection", "gripping",
     # everyday speech near a robot
     "good morning", "thank you", "what time is it", "open the door", "pass me the screwdriver",
+    # near misses of Speech Commands-like words (go, no, yes, up, left, right, stop) and of the
+    # demo's commands (hand over, release, resume, follow me, go there, put it there)
+    "now", "snow", "yet", "less", "spot", "stuff", "hop", "loft", "white", "show", "toe",
+    "hangover", "handsome", "realize", "lease", "assume", "consume", "swallow", "where", "chair",
+    "hair", "go home", "come here", "over there", "calibration", "celebration",
 )  # fmt: skip
 
 NOISE_S = 12.0  # [s] length of the background noise file
@@ -138,6 +147,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("out", nargs="?", type=Path, default=Path(__file__).resolve().parent)
     parser.add_argument("--seed", type=int, default=8)
+    parser.add_argument(
+        "--keep", action="store_true", help="only make the labels that have no WAVs yet"
+    )
     args = parser.parse_args()
     jobs = [(phrase, VOICES) for phrase in load_vocabulary().phrases]
     for i, word in enumerate(NEGATIVES):
@@ -148,12 +160,16 @@ def main() -> int:
     count = 0
     for text, voices in jobs:
         folder = args.out / label_of(text)
+        if args.keep and any(folder.glob("*.wav")):
+            continue
         folder.mkdir(parents=True, exist_ok=True)
         for voice in voices:
             synthesize(voice, text, folder / f"{voice_name(voice)}.wav")
             count += 1
-    make_noise(args.out / "_background_noise_" / "cell.wav", np.random.default_rng(args.seed))
-    print(f"{count} clips in {len(jobs)} labels under {args.out}")
+    noise = args.out / "_background_noise_" / "cell.wav"
+    if not (args.keep and noise.exists()):
+        make_noise(noise, np.random.default_rng(args.seed))
+    print(f"{count} clips written, {len(jobs)} labels under {args.out}")
     return 0
 
 

@@ -83,7 +83,8 @@ def test_two_commands_in_one_stream_are_two_events(recognizer: PocketsphinxRecog
 def test_the_garbage_holds_no_command_and_no_homophone(recognizer: PocketsphinxRecognizer) -> None:
     garbage = set(recognizer.garbage)
     assert {"go", "stock", "step"} <= garbage  # a frequent word and near misses
-    assert not garbage & set(recognizer.vocabulary.words)
+    assert {"start", "move"} <= garbage  # parts of phrases are not commands when said alone
+    assert not garbage & {p for p in recognizer.vocabulary.phrases if " " not in p}
     assert not {"write", "rite", "know"} & garbage  # homophones of "right" and "no"
     assert one_substitution_apart(("S", "T", "AA", "P"), ("S", "T", "AA", "K"))
     assert not one_substitution_apart(("S", "T", "AA", "P"), ("S", "T", "AA", "M", "P"))
