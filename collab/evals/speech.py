@@ -7,6 +7,10 @@ intent. Each clip is streamed through one recognizer in 20 ms chunks, as one con
 with 0.3 s of room tone before and 0.6 s after it, so that the endpointer ends the utterance by
 itself; `--snr` mixes noise over the whole stream at that SNR against the clip's speech level.
 
+`--split NAME` takes only the clips whose file name (without `.wav`) is listed under NAME in
+`DIR/splits.toml` (`dev = ["flite-rms", ...]`): the corpus is split by voice, so that settings
+tuned on one split are reported on voices that they never saw.
+
 A clip's answer is the first accepted intent among the events of its stream (none if all were
 rejected). Latency is, per accepted event, the stream time from the end of speech to the decision
 plus the wall time of the call that made it; the real-time factor is the recognizer's wall time
@@ -48,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--per-label", type=int, metavar="N", help="at most N clips per label (a seeded sample)"
     )
+    parser.add_argument(
+        "--split", metavar="NAME", help="only the clips named under NAME in DIR/splits.toml"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of sampling and noise (0)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
 
@@ -70,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
     from speech.vocabulary import load_vocabulary
 
     vocabulary = load_vocabulary(args.vocab)
-    labelled = _clips(args.dir, args.per_label, np.random.default_rng(args.seed))
+    stems = _split(args.dir, args.split) if args.split is not None else None
+    labelled = _clips(args.dir, args.per_label, np.random.default_rng(args.seed), stems)
     noise = _noise(args) if args.snr is not None else None
     recognizer = make_recognizer(args.backend, vocabulary, vosk_model=args.vosk_model)
     tally = _Tally()
@@ -89,7 +97,29 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _clips(root: Path, per_label: int | None, rng: Any) -> dict[str, list[Path]]:
+def _split(root: Path, name: str) -> set[str]:
+    """The clip names (file stems) of one split of DIR/splits.toml."""
+    import tomllib
+
+    from perception.errors import CollabError
+
+    path = root / "splits.toml"
+    try:
+        splits = tomllib.loads(path.read_text())
+    except OSError:
+        raise CollabError(f"--split {name}: {path} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CollabError(f"{path}: not valid TOML ({exc})") from None
+    stems = splits.get(name)
+    if not isinstance(stems, list) or not all(isinstance(s, str) for s in stems):
+        valid = ", ".join(k for k, v in splits.items() if isinstance(v, list))
+        raise CollabError(f"--split {name}: not a list of clip names in {path}; valid: {valid}")
+    return set(stems)
+
+
+def _clips(
+    root: Path, per_label: int | None, rng: Any, stems: set[str] | None = None
+) -> dict[str, list[Path]]:
     from perception.errors import CollabError
 
     if not root.is_dir():
@@ -100,7 +130,11 @@ def _clips(root: Path, per_label: int | None, rng: Any) -> dict[str, list[Path]]
     for folder in sorted(p for p in root.iterdir() if p.is_dir()):
         if folder.name.startswith(("_", ".")):
             continue
-        wavs = sorted(p for p in folder.iterdir() if p.suffix.lower() == ".wav")
+        wavs = sorted(
+            p
+            for p in folder.iterdir()
+            if p.suffix.lower() == ".wav" and (stems is None or p.stem in stems)
+        )
         if per_label is not None and len(wavs) > per_label:
             wavs = [wavs[i] for i in sorted(rng.permutation(len(wavs))[:per_label])]
         if wavs:
@@ -218,7 +252,8 @@ def _table(results: dict[str, Any], args: argparse.Namespace) -> str:
         return "-" if x is None else f"{x:.0f} ms"
 
     noise = "clean" if args.snr is None else f"noise at {args.snr:g} dB SNR"
-    lines = [f"speech eval: {args.dir} ({results['clips']} clips, {args.backend}, {noise})"]
+    split = "" if args.split is None else f", split {args.split}"
+    lines = [f"speech eval: {args.dir} ({results['clips']} clips{split}, {args.backend}, {noise})"]
     lines += [f"  recall {intent:<22} {pct(r)}" for intent, r in results["recall"].items()]
     rtf = results["real_time_factor"]
     lines += [

@@ -60,6 +60,16 @@ def test_noise_is_mixed_from_the_noise_folder(
     assert "false accepts" in out
 
 
+def test_a_split_takes_only_its_voices(folder: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (folder / "splits.toml").write_text('dev = ["yes_flite-slt", "bed_flite-slt"]\n')
+    assert main(["eval", "speech", str(folder), "--split", "dev", "--json"]) == 0
+    results = json.loads(capsys.readouterr().out)
+    assert results["clips"] == 2 and results["recall"] == {"yes": 1.0}
+    assert main(["eval", "speech", str(folder), "--split", "test"]) == 2
+    assert "--split test: not a list of clip names" in capsys.readouterr().err
+    (folder / "splits.toml").unlink()
+
+
 def test_bad_folders_are_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["eval", "speech", str(tmp_path / "none")]) == 2
     assert "not a folder" in capsys.readouterr().err
