@@ -19,6 +19,9 @@ from pathlib import Path
 
 from speech.vocabulary import Vocabulary
 
+#: Changes whenever garbage_words would give another list for the same inputs (cache key).
+GARBAGE_VERSION = 2
+
 _WORD = re.compile(r"[a-z][a-z']*")
 _VARIANT = re.compile(r"\(\d+\)$")
 

@@ -17,8 +17,9 @@ import numpy as np
 import pocketsphinx
 
 from perception.errors import CollabError
+from speech.cache import cached_lines, file_stamp, user_cache_dir
 from speech.endpointer import EndpointerConfig
-from speech.garbage import Lexicon, garbage_words
+from speech.garbage import GARBAGE_VERSION, Lexicon, garbage_words
 from speech.recognizers import Decision, UtteranceRecognizer
 from speech.vocabulary import Vocabulary
 
@@ -36,7 +37,14 @@ class PocketsphinxConfig:
     nbest: int = 10  # [hypotheses] N-best list for the confidence
     min_confidence: float = 0.0  # [0, 1] below it an accepted phrase is rejected after all
     dither_rms: float = 30.0  # [int16 LSB] noise added before decoding (about -60 dBFS)
+    # The search: narrower than pocketsphinx's defaults (1e-48, 7e-29, 4), chosen on the corpus's
+    # dev voices: as accurate there, and a third less decoding time.
+    beam: float = 1e-40  # [likelihood ratio] HMMs this far below the best are pruned
+    word_beam: float = 1e-24  # [likelihood ratio] the same for word exits
+    top_gaussians: int = 2  # [Gaussians] per mixture, of the model's 128, scored per frame
     seed: int = 0  # dither noise seed: decoding is deterministic
+    cache: bool = True  # keep the garbage list of a vocabulary (2 s to build) in cache_dir
+    cache_dir: Path | None = None  # None: $XDG_CACHE_HOME/collab or ~/.cache/collab
 
     def __post_init__(self) -> None:
         if not 0 <= self.garbage_frequent <= self.garbage_near_pool:
@@ -47,6 +55,10 @@ class PocketsphinxConfig:
             raise CollabError(f"pocketsphinx min_confidence {self.min_confidence}: valid: 0..1")
         if self.dither_rms < 0:
             raise CollabError("pocketsphinx dither_rms must be >= 0 [LSB]")
+        if not (0 < self.beam < 1 and 0 < self.word_beam < 1):
+            raise CollabError("pocketsphinx beam and word_beam must be in (0, 1)")
+        if self.top_gaussians < 1:
+            raise CollabError("pocketsphinx top_gaussians must be >= 1")
 
 
 def jsgf_grammar(phrases: list[str], garbage: list[str]) -> str:
@@ -76,7 +88,14 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
                 raise CollabError(f"pocketsphinx {what} {path} does not exist")
         try:
             self._decoder = pocketsphinx.Decoder(
-                hmm=str(hmm), dict=str(dictionary), lm=None, loglevel="ERROR"
+                hmm=str(hmm),
+                dict=str(dictionary),
+                lm=None,
+                loglevel="ERROR",
+                beam=c.beam,
+                pbeam=c.beam,
+                wbeam=c.word_beam,
+                topn=c.top_gaussians,
             )
         except RuntimeError as exc:
             raise CollabError(f"pocketsphinx could not load {hmm} ({exc})") from None
@@ -143,6 +162,27 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         c = self.config
         if c.garbage_near_pool == 0:
             return []
+        if not c.cache:
+            return self._build_garbage(vocabulary, dictionary, language_model)
+        key = [
+            f"garbage {GARBAGE_VERSION}",
+            f"frequent {c.garbage_frequent} pool {c.garbage_near_pool}",
+            file_stamp(dictionary),
+            file_stamp(language_model),
+            *sorted(vocabulary.phrases),
+            *(f"{w} {' | '.join(p)}" for w, p in sorted(vocabulary.pronunciations.items())),
+        ]
+        return cached_lines(
+            c.cache_dir or user_cache_dir(),
+            "garbage",
+            key,
+            lambda: self._build_garbage(vocabulary, dictionary, language_model),
+        )
+
+    def _build_garbage(
+        self, vocabulary: Vocabulary, dictionary: Path, language_model: Path
+    ) -> list[str]:
+        c = self.config
         pronunciations = Lexicon.read_dictionary(dictionary)
         for word, prons in vocabulary.pronunciations.items():
             pronunciations[word] = (

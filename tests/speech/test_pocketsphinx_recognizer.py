@@ -90,6 +90,19 @@ def test_the_garbage_holds_no_command_and_no_homophone(recognizer: PocketsphinxR
     assert not one_substitution_apart(("S", "T", "AA", "P"), ("S", "T", "AA", "M", "P"))
 
 
+def test_the_garbage_list_is_cached_per_vocabulary(tmp_path: Path) -> None:
+    """The cached list is the one built; a second recognizer reads it; a vocabulary has its own."""
+    vocabulary = load_vocabulary()
+    built = PocketsphinxRecognizer(vocabulary, PocketsphinxConfig(cache=False)).garbage
+    config = PocketsphinxConfig(cache_dir=tmp_path)
+    assert PocketsphinxRecognizer(vocabulary, config).garbage == built
+    [path] = tmp_path.glob("garbage-*.txt")
+    path.write_text("stock\nstep\n")
+    assert PocketsphinxRecognizer(vocabulary, config).garbage == ["stock", "step"]
+    PocketsphinxRecognizer(vocabulary_from_dict({"intents": {"stop": ["stop"]}}), config)
+    assert len(list(tmp_path.glob("garbage-*.txt"))) == 2
+
+
 def test_the_grammar_is_phrases_or_garbage() -> None:
     grammar = jsgf_grammar(["stop", "robot stop"], ["top"])
     assert grammar.endswith("public <utterance> = stop | robot stop | top;\n")
