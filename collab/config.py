@@ -2,14 +2,14 @@
 
 A scenario file is one session config. Every section and key is optional and falls back to the
 defaults below; an unknown key or a value of the wrong kind is an error that names the file, the
-key and what would be valid.
+key and what would be valid. Numbers are finite; integers fit in 64 bits, as TOML requires;
+strings hold no NUL character.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import types
 import typing
 from dataclasses import dataclass, field
@@ -21,14 +21,18 @@ from behaviours.avoidance import AvoidanceConfig
 from behaviours.contactless import ContactlessConfig
 from collab.checks import require as _check
 from collab.fusion import FusionConfig
+from collab.modes import EVENTS
 from collab.sim.settings import (
     CameraConfig,
     ContactConfig,
     HumanConfig,
+    MicrophoneConfig,
     SceneConfig,
     TrackerConfig,
+    UtteranceConfig,
 )
 from perception.errors import CollabError
+from perception.files import read_toml
 
 # --- sections -----------------------------------------------------------------------------------
 
@@ -88,6 +92,10 @@ class SimConfig:
 
     def __post_init__(self) -> None:
         _check(0 <= self.mass_error < 0.5, "sim mass_error must be in [0, 0.5)")
+        _check(
+            all(v >= 0 for v in (*self.viscous_friction_nm_s_rad, *self.coulomb_friction_nm)),
+            "sim friction coefficients must be >= 0",
+        )
         _check(self.stiffness_1_s2 > 0 and self.damping_1_s > 0, "sim gains must be > 0")
 
 
@@ -153,6 +161,7 @@ class CollaborationConfig:
     allowed_radius_m: float = 0.15  # [m] when contact is allowed, the hand's pixels within this
     human_lost_s: float = 1.0  # [s] untracked this long in collaboration: human_lost
     gestures: bool = True  # recognise gestures (off: only voice and scripted events drive it)
+    reaching_m: float = 0.2  # [m] a hand this near the tool reaches for it: no pointing gestures
     contact_calibration: str = ""  # thresholds file; "" the one shipped with the robot model
     # collaboration starts only with a person this near the base, facing the robot this squarely,
     # tracked this recently (the guard person_ready)
@@ -190,6 +199,20 @@ class ScriptedContactConfig:
             len(self.point_link_m) == 3 and len(self.force_world_n) == 3,
             "contact point and force need 3 numbers",
         )
+
+
+@dataclass(frozen=True, kw_only=True)
+class VoiceConfig:
+    """Voice commands (docs/speech.md): the recognizer the session runs on the microphone."""
+
+    enabled: bool = True  # with a microphone (a scenario with utterances, or a recording's audio)
+    backend: str = "pocketsphinx"  # pocketsphinx (embedded, offline) | vosk
+    vosk_model: str = ""  # vosk: the model directory ("" : VOSK_MODEL_PATH)
+    vocabulary: str = ""  # a vocabulary TOML ("" : speech/commands.toml)
+
+    def __post_init__(self) -> None:
+        backends = ("pocketsphinx", "vosk")
+        _check(self.backend in backends, f"voice backend {self.backend!r}: valid: {backends}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -231,6 +254,7 @@ class ScriptedEvent:
 
     def __post_init__(self) -> None:
         _check(self.t_s >= 0, f"event {self.event}: t_s must be >= 0 [s]")
+        _check(self.event in EVENTS, f"event {self.event!r}: valid: {', '.join(EVENTS)}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -255,6 +279,9 @@ class SessionConfig:
     contactless: ContactlessConfig = field(default_factory=ContactlessConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    voice: VoiceConfig = field(default_factory=VoiceConfig)
+    microphone: MicrophoneConfig = field(default_factory=MicrophoneConfig)
+    speech: tuple[UtteranceConfig, ...] = ()  # what the simulated person says, and when
     events: tuple[ScriptedEvent, ...] = ()
     contacts: tuple[ScriptedContactConfig, ...] = ()
     faults: tuple[ScriptedFaultConfig, ...] = ()
@@ -265,7 +292,17 @@ class SessionConfig:
             "duration_s must be in (0, 86400] [s]",
         )
         _check(100 <= self.control_rate_hz <= 10_000, "control_rate_hz must be in [100, 10000]")
-        _check(len(self.robot.q0_deg) == 7, "robot q0_deg needs 7 angles [deg]")
+        _check(self.seed >= 0, "seed must be >= 0")
+        n = len(self.robot.q0_deg)
+        _check(n == 7, "robot q0_deg needs 7 angles [deg]")
+        _check(
+            self.task.posture_deg is None or len(self.task.posture_deg) == n,
+            f"task posture_deg needs {n} angles [deg], one per joint as robot q0_deg",
+        )
+        _check(
+            len(self.sim.viscous_friction_nm_s_rad) == n and len(self.sim.coulomb_friction_nm) == n,
+            f"sim viscous_friction_nm_s_rad and coulomb_friction_nm need {n} numbers, one a joint",
+        )
 
     @property
     def period_s(self) -> float:
@@ -288,6 +325,10 @@ class SessionConfig:
 # --- loading ------------------------------------------------------------------------------------
 
 
+#: What `collab run` plays without a scenario: the whole product in one session.
+DEFAULT_SCENARIO = "demo"
+
+
 def scenario_names() -> list[str]:
     """Names of the scenarios shipped with collab."""
     folder = resources.files("collab.scenarios")
@@ -299,11 +340,12 @@ def scenario_names() -> list[str]:
 def scenario_path(name_or_path: str | None) -> Path:
     """The file of a shipped scenario's name, or the given path; None means the default."""
     if name_or_path is None:
-        name_or_path = "default"
+        name_or_path = DEFAULT_SCENARIO
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists():
         if not candidate.is_file():
-            raise CollabError(f"scenario file {candidate} does not exist")
+            state = "is not a file" if candidate.exists() else "does not exist"
+            raise CollabError(f"scenario file {candidate} {state}")
         return candidate
     shipped = resources.files("collab.scenarios") / f"{name_or_path}.toml"
     if not shipped.is_file():
@@ -317,20 +359,24 @@ def scenario_path(name_or_path: str | None) -> Path:
 def load_session_config(name_or_path: str | None = None) -> SessionConfig:
     """Load a scenario by shipped name or path."""
     path = scenario_path(name_or_path)
-    try:
-        with path.open("rb") as f:
-            data = tomllib.load(f)
-    except OSError as exc:
-        raise CollabError(f"cannot read scenario {path}: {exc.strerror}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise CollabError(f"{path}: not valid TOML ({exc})") from exc
-    config = from_mapping(SessionConfig, data, where=str(path))
+    config = from_mapping(SessionConfig, read_toml(path, "scenario"), where=str(path))
+    # Files a scenario names are found beside it.
     track = config.human.track
     if track and not Path(track).is_absolute():
-        # A track named in a scenario file is found beside the file.
-        human = dataclasses.replace(config.human, track=str((path.parent / track).resolve()))
+        human = dataclasses.replace(config.human, track=str(_beside(path, track, "human: track")))
         config = dataclasses.replace(config, human=human)
-    return config
+    speech = tuple(
+        dataclasses.replace(u, wav=str(_beside(path, u.wav, "speech: wav"))) for u in config.speech
+    )
+    return dataclasses.replace(config, speech=speech)
+
+
+def _beside(scenario: Path, name: str, what: str) -> Path:
+    """A file a scenario names, relative to the scenario's folder."""
+    try:
+        return (scenario.parent / name).resolve()
+    except (OSError, RuntimeError) as exc:  # RuntimeError: a symlink loop
+        raise CollabError(f"{scenario}: {what} {name!r}: {exc}") from exc
 
 
 T = typing.TypeVar("T")
@@ -365,26 +411,40 @@ def _convert(hint: Any, value: Any, *, where: str) -> Any:
         return from_mapping(hint, value, where=where)  # type: ignore[arg-type]
     if origin is tuple:
         if not isinstance(value, list):
-            raise CollabError(f"{where}: expected a list, got {value!r}")
+            raise CollabError(f"{where}: expected a list, got {_shown(value)}")
         return tuple(_convert(args[0], v, where=f"{where}[{i}]") for i, v in enumerate(value))
     if hint is bool:
         if not isinstance(value, bool):
-            raise CollabError(f"{where}: expected true or false, got {value!r}")
+            raise CollabError(f"{where}: expected true or false, got {_shown(value)}")
         return value
     if hint is float:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not math.isfinite(value)
-        ):
-            raise CollabError(f"{where}: expected a finite number, got {value!r}")
-        return float(value)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise CollabError(f"{where}: expected a finite number, got {_shown(value)}")
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond the range of a float
+            number = math.inf
+        if not math.isfinite(number):
+            raise CollabError(f"{where}: expected a finite number, got {_shown(value)}")
+        return number
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise CollabError(f"{where}: expected an integer, got {value!r}")
+            raise CollabError(f"{where}: expected an integer, got {_shown(value)}")
+        if not -(2**63) <= value < 2**63:
+            raise CollabError(f"{where}: expected a 64-bit integer, got {_shown(value)}")
         return value
     if hint is str:
         if not isinstance(value, str):
-            raise CollabError(f"{where}: expected a string, got {value!r}")
+            raise CollabError(f"{where}: expected a string, got {_shown(value)}")
+        if "\0" in value:
+            raise CollabError(f"{where}: a string may not hold a NUL character, got {value!r}")
         return value
     raise CollabError(f"{where}: unsupported config type {hint!r}")
+
+
+def _shown(value: Any) -> str:
+    """A value for an error message: its repr, cut short (a 4000-digit integer has no repr)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"an integer of {value.bit_length()} bits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."

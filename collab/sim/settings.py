@@ -7,6 +7,9 @@ from dataclasses import dataclass
 
 from collab.checks import require
 
+#: [px] the largest simulated depth image (under the 4 M samples of its noise table)
+MAX_CAMERA_PIXELS = 1 << 21
+
 
 @dataclass(frozen=True, kw_only=True)
 class SceneConfig:
@@ -51,6 +54,16 @@ class CameraConfig:
         )
         require(0 < self.rate_hz <= 120, "camera rate_hz must be in (0, 120] [Hz]")
         require(self.width >= 8 and self.height >= 8, "camera image must be at least 8 x 8 px")
+        require(
+            self.width * self.height <= MAX_CAMERA_PIXELS,
+            f"camera image must be at most {MAX_CAMERA_PIXELS} px (e.g. 1920 x 1080)",
+        )
+        view = [t - p for t, p in zip(self.target_m, self.position_m, strict=True)]
+        require(math.hypot(*view) > 0, "camera target_m must differ from position_m")
+        require(
+            math.hypot(view[0], view[1]) > 1e-6 * max(1.0, math.hypot(*view)),
+            "camera target_m must not be straight above or below position_m (the image's up is z)",
+        )
         require(self.focal_px > 0, "camera focal_px must be > 0 [px]")
         require(0 < self.min_range_m < self.max_range_m, "camera range needs 0 < min < max [m]")
 
@@ -143,3 +156,27 @@ class ContactConfig:
             "contact stiffness > 0, damping >= 0",
         )
         require(10 <= self.body_rate_hz <= 1000, "contact body_rate_hz must be in [10, 1000] [Hz]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class UtteranceConfig:
+    """Something the person says: a WAV file played into the cell's microphone at a time."""
+
+    at_s: float  # [s] when the recording starts
+    wav: str  # a WAV file (any rate or channels; converted); relative: beside the scenario file
+    gain_db: float = 0.0  # [dB]
+
+    def __post_init__(self) -> None:
+        require(self.at_s >= 0, f"utterance {self.wav}: at_s must be >= 0 [s]")
+        require(bool(self.wav), "an utterance needs a wav file")
+        require(math.isfinite(self.gain_db), "utterance gain_db must be finite [dB]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MicrophoneConfig:
+    """The cell's simulated microphone: what the person says, over a steady background noise."""
+
+    noise_dbfs: float = -55.0  # [dBFS] RMS of the background noise (fans, the robot's drives)
+
+    def __post_init__(self) -> None:
+        require(-120.0 <= self.noise_dbfs <= -10.0, "microphone noise_dbfs must be in [-120, -10]")
