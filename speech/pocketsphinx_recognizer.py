@@ -34,6 +34,11 @@ class PocketsphinxConfig:
     language_model: Path | None = None  # ranks the garbage words; None: the wheel's en-us LM
     garbage_frequent: int = 500  # [words] the most frequent English words as garbage
     garbage_near_pool: int = 30_000  # [words] near misses come from this many frequent words
+    # [ratio] prior of one garbage word over one phrase. Below 1 a phrase wins unless a garbage
+    # word matches the audio clearly better: more recall for more false accepts. Measured on the
+    # dev voices (collab eval speech --split dev): 1 gave recall 0.73 at 6 % false accepts, 1e-6
+    # recall 0.80 at 11 %; false accepts are the costlier error for a robot.
+    garbage_prior: float = 1.0
     nbest: int = 10  # [hypotheses] N-best list for the confidence
     min_confidence: float = 0.0  # [0, 1] below it an accepted phrase is rejected after all
     dither_rms: float = 30.0  # [int16 LSB] noise added before decoding (about -60 dBFS)
@@ -49,6 +54,8 @@ class PocketsphinxConfig:
     def __post_init__(self) -> None:
         if not 0 <= self.garbage_frequent <= self.garbage_near_pool:
             raise CollabError("pocketsphinx: need 0 <= garbage_frequent <= garbage_near_pool")
+        if not 0 < self.garbage_prior <= 1:
+            raise CollabError(f"pocketsphinx garbage_prior {self.garbage_prior}: valid: (0, 1]")
         if self.nbest < 1:
             raise CollabError("pocketsphinx nbest must be >= 1")
         if not 0.0 <= self.min_confidence <= 1.0:
@@ -61,9 +68,18 @@ class PocketsphinxConfig:
             raise CollabError("pocketsphinx top_gaussians must be >= 1")
 
 
-def jsgf_grammar(phrases: list[str], garbage: list[str]) -> str:
-    """The JSGF grammar: one utterance is one phrase or one garbage word."""
-    alternatives = " | ".join([*phrases, *garbage])
+def jsgf_grammar(phrases: list[str], garbage: list[str], garbage_prior: float = 1.0) -> str:
+    """The JSGF grammar: one utterance is one phrase or one garbage word.
+
+    Each garbage word is `garbage_prior` times as probable a priori as each phrase: the two
+    groups are weighted `1` and `garbage_prior * len(garbage) / len(phrases)`, and JSGF shares a
+    group's weight evenly among its alternatives.
+    """
+    if not garbage:
+        alternatives = " | ".join(phrases)
+    else:
+        weight = garbage_prior * len(garbage) / len(phrases)
+        alternatives = f"/1/ ({' | '.join(phrases)}) | /{weight:.6g}/ ({' | '.join(garbage)})"
     return f"#JSGF V1.0;\ngrammar {_SEARCH};\npublic <utterance> = {alternatives};\n"
 
 
@@ -108,7 +124,7 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
                 f'{missing[0]} = ["K UW K AH"] (ARPAbet phones)'
             )
         self.garbage = self._garbage(vocabulary, dictionary, language_model)
-        grammar = jsgf_grammar(list(vocabulary.phrases), self.garbage)
+        grammar = jsgf_grammar(list(vocabulary.phrases), self.garbage, c.garbage_prior)
         self._decoder.add_jsgf_string(_SEARCH, grammar)
         self._decoder.activate_search(_SEARCH)
         self._rng = np.random.default_rng(c.seed)

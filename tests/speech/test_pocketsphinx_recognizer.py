@@ -104,8 +104,12 @@ def test_the_garbage_list_is_cached_per_vocabulary(tmp_path: Path) -> None:
 
 
 def test_the_grammar_is_phrases_or_garbage() -> None:
-    grammar = jsgf_grammar(["stop", "robot stop"], ["top"])
-    assert grammar.endswith("public <utterance> = stop | robot stop | top;\n")
+    """Each garbage word has garbage_prior times the prior of each phrase."""
+    grammar = jsgf_grammar(["stop", "robot stop"], ["top", "shop", "stock", "step"], 1e-6)
+    assert grammar.endswith(
+        "public <utterance> = /1/ (stop | robot stop) | /2e-06/ (top | shop | stock | step);\n"
+    )
+    assert jsgf_grammar(["stop"], []).endswith("public <utterance> = stop;\n")
 
 
 def test_a_custom_vocabulary_with_a_new_word(tmp_path: Path) -> None:
@@ -139,3 +143,5 @@ def test_bad_settings_are_refused() -> None:
         PocketsphinxConfig(garbage_frequent=10, garbage_near_pool=5)
     with pytest.raises(CollabError, match=r"min_confidence 1\.5"):
         PocketsphinxConfig(min_confidence=1.5)
+    with pytest.raises(CollabError, match=r"garbage_prior 0\.0: valid: \(0, 1\]"):
+        PocketsphinxConfig(garbage_prior=0.0)
