@@ -13,8 +13,9 @@ tuned on one split are reported on voices that they never saw.
 
 A clip's answer is the first accepted intent among the events of its stream (none if all were
 rejected). Latency is, per accepted event, the stream time from the end of speech to the decision
-plus the wall time of the call that made it; the real-time factor is the recognizer's wall time
-over the duration of the clips (padding not counted).
+plus the wall time of the call that made it. The real-time factor is the recognizer's CPU time
+(`time.process_time`) over the duration of the clips (padding not counted): on a shared machine
+the wall time measures the other jobs too, so it is given beside it (`real_time_factor_wall`).
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ class _Tally:
     clips: int = 0
     audio_s: float = 0.0
     wall_s: float = 0.0
+    cpu_s: float = 0.0
     latencies_ms: list[float] = field(default_factory=list)
     answers: dict[str, Counter[str]] = field(default_factory=dict)  # label -> answer -> n
     expected: dict[str, str | None] = field(default_factory=dict)  # label -> intent
@@ -186,12 +188,13 @@ def _stream(
     answer: str | None = None
     chunks = list(chunks_of(stream, t0=t0))
     for i, chunk in enumerate(chunks):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         events = recognizer.accept(chunk)
         if i == len(chunks) - 1:
             events += recognizer.flush()
         wall = time.perf_counter() - start
         tally.wall_s += wall
+        tally.cpu_s += time.process_time() - start_cpu
         for event in events:
             if event.intent is not None:
                 tally.latencies_ms.append(1000.0 * (event.t_event - event.t_end + wall))
@@ -236,7 +239,8 @@ def _results(tally: _Tally, intents: Any) -> dict[str, Any]:
         "false_accepts": false_accepts,
         "latency_ms_median": float(np.median(latencies)) if latencies else None,
         "latency_ms_p90": float(np.percentile(latencies, 90)) if latencies else None,
-        "real_time_factor": tally.wall_s / tally.audio_s if tally.audio_s else None,
+        "real_time_factor": tally.cpu_s / tally.audio_s if tally.audio_s else None,
+        "real_time_factor_wall": tally.wall_s / tally.audio_s if tally.audio_s else None,
         "clips": tally.clips,
         "positive_clips": positives,
         "negative_clips": negatives,
@@ -255,7 +259,10 @@ def _table(results: dict[str, Any], args: argparse.Namespace) -> str:
     split = "" if args.split is None else f", split {args.split}"
     lines = [f"speech eval: {args.dir} ({results['clips']} clips{split}, {args.backend}, {noise})"]
     lines += [f"  recall {intent:<22} {pct(r)}" for intent, r in results["recall"].items()]
-    rtf = results["real_time_factor"]
+
+    def ratio(x: float | None) -> str:
+        return "-" if x is None else f"{x:.3f}"
+
     lines += [
         f"  recall overall                {pct(results['recall_overall'])}"
         f" of {results['positive_clips']}",
@@ -264,7 +271,8 @@ def _table(results: dict[str, Any], args: argparse.Namespace) -> str:
         f" of {results['negative_clips']}",
         f"  latency median / p90          {ms(results['latency_ms_median'])}"
         f" / {ms(results['latency_ms_p90'])}",
-        f"  real-time factor              {'-' if rtf is None else f'{rtf:.3f}'}",
+        f"  real-time factor (CPU / wall) {ratio(results['real_time_factor'])}"
+        f" / {ratio(results['real_time_factor_wall'])}",
     ]
     for label, accepted in results["false_accepts"].items():
         heard = ", ".join(f"{a} x{k}" for a, k in sorted(accepted.items()))
