@@ -2,7 +2,8 @@
 
 The grammar is every phrase of the vocabulary plus "[unk]", vosk's out-of-vocabulary word: an
 utterance that vosk hears as "[unk]", or as a phrase with a mean word confidence below
-`min_confidence`, is rejected.
+`min_confidence`, is rejected. Only models with a dynamic graph (the small ones and the -lgraph
+ones) take a grammar; a model with a static graph is refused.
 """
 
 from __future__ import annotations
@@ -53,6 +54,14 @@ class VoskConfig:
             raise CollabError(
                 f"{origin} {path} does not look like a vosk model (no am/final.mdl); "
                 f"{WHERE_MODELS_COME_FROM}"
+            )
+        graph = path / "graph"
+        if (graph / "HCLG.fst").is_file() and not (graph / "Gr.fst").is_file():
+            # vosk would only log that it ignores the grammar, then accept any words
+            raise CollabError(
+                f"{origin} {path} has a static graph (graph/HCLG.fst), which ignores the command "
+                "grammar; use a model with a dynamic graph (graph/HCLr.fst and graph/Gr.fst): a "
+                "small model such as vosk-model-small-en-us-0.15, or an -lgraph one"
             )
         return path
 

@@ -82,6 +82,20 @@ def test_bad_model_folders_are_clear(tmp_path: Path, monkeypatch: pytest.MonkeyP
         VoskRecognizer(load_vocabulary(), VoskConfig(model_path=broken))
 
 
+def test_a_model_with_a_static_graph_is_refused(tmp_path: Path) -> None:
+    """A static graph ignores the grammar, so nothing would be rejected."""
+    model = tmp_path / "vosk-model-en-us-0.22"
+    (model / "am").mkdir(parents=True)
+    (model / "am" / "final.mdl").write_bytes(b"")
+    (model / "graph").mkdir()
+    (model / "graph" / "HCLG.fst").write_bytes(b"")
+    with pytest.raises(CollabError, match=r"static graph \(graph/HCLG.fst\).*dynamic graph"):
+        VoskConfig(model_path=model).resolved_model_path()
+    (model / "graph" / "HCLr.fst").write_bytes(b"")
+    (model / "graph" / "Gr.fst").write_bytes(b"")
+    assert VoskConfig(model_path=model).resolved_model_path() == model
+
+
 def test_bad_thresholds_and_backends_are_refused() -> None:
     with pytest.raises(CollabError, match="min_confidence 2"):
         VoskConfig(min_confidence=2)
