@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pocketsphinx
 import pytest
 
 from perception.errors import CollabError
+from speech.garbage import Lexicon
 from speech.vocabulary import Vocabulary, load_vocabulary, normalize_phrase, vocabulary_from_dict
 
 REQUIRED = (
@@ -85,3 +87,13 @@ def test_phrases_are_normalized() -> None:
     assert vocabulary.phrases == {"move left": "left"}
     with pytest.raises(CollabError, match="is not valid"):
         Vocabulary(intents={"left": ("Move Left",)}, pronunciations={})
+
+
+def test_the_vocabulary_for_the_real_testdata_words_is_valid() -> None:
+    """recordings/speech/testdata_commands.toml: each phrase a word its speakers say, in cmudict."""
+    root = Path(__file__).resolve().parents[2]
+    vocabulary = load_vocabulary(root / "recordings" / "speech" / "testdata_commands.toml")
+    dictionary = Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict"
+    known = Lexicon.read_dictionary(dictionary)
+    assert set(vocabulary.words) <= set(known)
+    assert {"clubs", "ten", "forward"} <= set(vocabulary.phrases)
