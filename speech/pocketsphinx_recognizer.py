@@ -42,10 +42,11 @@ class PocketsphinxConfig:
     nbest: int = 10  # [hypotheses] N-best list for the confidence
     min_confidence: float = 0.0  # [0, 1] below it an accepted phrase is rejected after all
     dither_rms: float = 30.0  # [int16 LSB] noise added before decoding (about -60 dBFS)
-    # The search: narrower than pocketsphinx's defaults (1e-48, 7e-29, 4), chosen on the corpus's
-    # dev voices: as accurate there, and a third less decoding time.
-    beam: float = 1e-40  # [likelihood ratio] HMMs this far below the best are pruned
-    word_beam: float = 1e-24  # [likelihood ratio] the same for word exits
+    # The search: pocketsphinx's beams; narrower ones (1e-40, 1e-24) saved a third of the CPU time
+    # but lost the demo's "hand over" and "stop now" in the session's noise. Two Gaussians per
+    # frame instead of pocketsphinx's 4: as accurate on the dev voices, and cheaper.
+    beam: float = 1e-48  # [likelihood ratio] HMMs this far below the best are pruned
+    word_beam: float = 7e-29  # [likelihood ratio] the same for word exits
     top_gaussians: int = 2  # [Gaussians] per mixture, of the model's 128, scored per frame
     seed: int = 0  # dither noise seed: decoding is deterministic
     cache: bool = True  # keep the garbage list of a vocabulary (2 s to build) in cache_dir
@@ -73,10 +74,13 @@ def jsgf_grammar(phrases: list[str], garbage: list[str], garbage_prior: float = 
 
     Each garbage word is `garbage_prior` times as probable a priori as each phrase: the two
     groups are weighted `1` and `garbage_prior * len(garbage) / len(phrases)`, and JSGF shares a
-    group's weight evenly among its alternatives.
+    group's weight evenly among its alternatives. At a prior of 1 the grammar is one flat list:
+    pocketsphinx decodes the nested groups differently even when their priors are the same (the
+    demo's "hand over" was heard as "fellow").
     """
-    if not garbage:
-        alternatives = " | ".join(phrases)
+    if not garbage or garbage_prior == 1.0:
+        # flat: the same priors, and pocketsphinx searches it otherwise than the nested groups
+        alternatives = " | ".join([*phrases, *garbage])
     else:
         weight = garbage_prior * len(garbage) / len(phrases)
         alternatives = f"/1/ ({' | '.join(phrases)}) | /{weight:.6g}/ ({' | '.join(garbage)})"

@@ -44,7 +44,7 @@ def hear(recognizer: PocketsphinxRecognizer, samples: np.ndarray) -> list[VoiceE
     ("clip", "intent"),
     [
         ("stop/flite-slt.wav", "stop"),
-        ("stop/festival-kal_diphone.wav", "stop"),
+        ("robot_stop/festival-kal_diphone.wav", "stop"),
         ("yes/flite-slt.wav", "yes"),
         ("follow_me/flite-rms.wav", "follow"),
     ],
@@ -110,6 +110,8 @@ def test_the_grammar_is_phrases_or_garbage() -> None:
         "public <utterance> = /1/ (stop | robot stop) | /2e-06/ (top | shop | stock | step);\n"
     )
     assert jsgf_grammar(["stop"], []).endswith("public <utterance> = stop;\n")
+    flat = jsgf_grammar(["stop", "robot stop"], ["top"], 1.0)
+    assert flat.endswith("public <utterance> = stop | robot stop | top;\n")
 
 
 def test_a_custom_vocabulary_with_a_new_word(tmp_path: Path) -> None:
