@@ -99,7 +99,7 @@ def main() -> int:
                 stream = mix_at_snr(stream, noise, snr_db=args.snr, rng=rng)
             clips.append((vocabulary.intent_of(folder.name), folder.name, stream))
     print(f"{len(clips)} clips, {clip_s:.0f} s of speech")
-    print(f"{'configuration':<36}{'recall':>8}{'wrong':>8}{'false acc.':>11}{'cpu s/s':>9}")
+    print(f"{'configuration':<48}{'recall':>8}{'wrong':>8}{'false acc.':>11}{'cpu s/s':>9}")
     deciders: dict[str, object] = dict(GRAMMARS)
     deciders.update({f"keyword spotting, threshold {t:g}": t for t in KWS_THRESHOLDS})
     for name, config in deciders.items():
@@ -130,7 +130,7 @@ def main() -> int:
         per_s = (time.process_time() - start) / clip_s
         negatives = len(clips) - positives
         print(
-            f"{name:<36}{hits / max(1, positives):>8.3f}{wrong / max(1, positives):>8.3f}"
+            f"{name:<48}{hits / max(1, positives):>8.3f}{wrong / max(1, positives):>8.3f}"
             f"{accepted / max(1, negatives):>11.3f}{per_s:>9.3f}",
             flush=True,
         )

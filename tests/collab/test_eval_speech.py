@@ -40,7 +40,7 @@ def test_a_custom_vocabulary_gives_the_documented_json(
     )
     results = json.loads(capsys.readouterr().out)
     for key in ("recall", "recall_overall", "false_accept_rate", "confusions", "latency_ms_median",
-                "real_time_factor", "clips"):  # fmt: skip
+                "real_time_factor", "real_time_factor_wall", "clips"):  # fmt: skip
         assert key in results
     assert results["clips"] == 5
     assert results["positive_clips"] == 3 and results["negative_clips"] == 2
