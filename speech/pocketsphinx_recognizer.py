@@ -36,8 +36,8 @@ class PocketsphinxConfig:
     garbage_near_pool: int = 30_000  # [words] near misses come from this many frequent words
     # [ratio] prior of one garbage word over one phrase. Below 1 a phrase wins unless a garbage
     # word matches the audio clearly better: more recall for more false accepts. Measured on the
-    # dev voices (collab eval speech --split dev): 1 gave recall 0.73 at 6 % false accepts, 1e-6
-    # recall 0.80 at 11 %; false accepts are the costlier error for a robot.
+    # dev voices (collab eval speech --split dev): 1 gave recall 0.75 at 6 % false accepts, 1e-6
+    # recall 0.78 at 10 %; false accepts are the costlier error for a robot.
     garbage_prior: float = 1.0
     nbest: int = 10  # [hypotheses] N-best list for the confidence
     min_confidence: float = 0.0  # [0, 1] below it an accepted phrase is rejected after all
