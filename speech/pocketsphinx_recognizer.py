@@ -17,8 +17,9 @@ import numpy as np
 import pocketsphinx
 
 from perception.errors import CollabError
+from speech.cache import cached_lines, file_stamp, user_cache_dir
 from speech.endpointer import EndpointerConfig
-from speech.garbage import Lexicon, garbage_words
+from speech.garbage import GARBAGE_VERSION, Lexicon, garbage_words
 from speech.recognizers import Decision, UtteranceRecognizer
 from speech.vocabulary import Vocabulary
 
@@ -33,25 +34,56 @@ class PocketsphinxConfig:
     language_model: Path | None = None  # ranks the garbage words; None: the wheel's en-us LM
     garbage_frequent: int = 500  # [words] the most frequent English words as garbage
     garbage_near_pool: int = 30_000  # [words] near misses come from this many frequent words
+    # [ratio] prior of one garbage word over one phrase. Below 1 a phrase wins unless a garbage
+    # word matches the audio clearly better: more recall for more false accepts. Measured on the
+    # dev voices (collab eval speech --split dev): 1 gave recall 0.75 at 6 % false accepts, 1e-6
+    # recall 0.78 at 10 %; false accepts are the costlier error for a robot.
+    garbage_prior: float = 1.0
     nbest: int = 10  # [hypotheses] N-best list for the confidence
     min_confidence: float = 0.0  # [0, 1] below it an accepted phrase is rejected after all
     dither_rms: float = 30.0  # [int16 LSB] noise added before decoding (about -60 dBFS)
+    # The search: pocketsphinx's beams; narrower ones (1e-40, 1e-24) saved a third of the CPU time
+    # but lost the demo's "hand over" and "stop now" in the session's noise. Two Gaussians per
+    # frame instead of pocketsphinx's 4: as accurate on the dev voices, and cheaper.
+    beam: float = 1e-48  # [likelihood ratio] HMMs this far below the best are pruned
+    word_beam: float = 7e-29  # [likelihood ratio] the same for word exits
+    top_gaussians: int = 2  # [Gaussians] per mixture, of the model's 128, scored per frame
     seed: int = 0  # dither noise seed: decoding is deterministic
+    cache: bool = True  # keep the garbage list of a vocabulary (2 s to build) in cache_dir
+    cache_dir: Path | None = None  # None: $XDG_CACHE_HOME/collab or ~/.cache/collab
 
     def __post_init__(self) -> None:
         if not 0 <= self.garbage_frequent <= self.garbage_near_pool:
             raise CollabError("pocketsphinx: need 0 <= garbage_frequent <= garbage_near_pool")
+        if not 0 < self.garbage_prior <= 1:
+            raise CollabError(f"pocketsphinx garbage_prior {self.garbage_prior}: valid: (0, 1]")
         if self.nbest < 1:
             raise CollabError("pocketsphinx nbest must be >= 1")
         if not 0.0 <= self.min_confidence <= 1.0:
             raise CollabError(f"pocketsphinx min_confidence {self.min_confidence}: valid: 0..1")
         if self.dither_rms < 0:
             raise CollabError("pocketsphinx dither_rms must be >= 0 [LSB]")
+        if not (0 < self.beam < 1 and 0 < self.word_beam < 1):
+            raise CollabError("pocketsphinx beam and word_beam must be in (0, 1)")
+        if self.top_gaussians < 1:
+            raise CollabError("pocketsphinx top_gaussians must be >= 1")
 
 
-def jsgf_grammar(phrases: list[str], garbage: list[str]) -> str:
-    """The JSGF grammar: one utterance is one phrase or one garbage word."""
-    alternatives = " | ".join([*phrases, *garbage])
+def jsgf_grammar(phrases: list[str], garbage: list[str], garbage_prior: float = 1.0) -> str:
+    """The JSGF grammar: one utterance is one phrase or one garbage word.
+
+    Each garbage word is `garbage_prior` times as probable a priori as each phrase: the two
+    groups are weighted `1` and `garbage_prior * len(garbage) / len(phrases)`, and JSGF shares a
+    group's weight evenly among its alternatives. At a prior of 1 the grammar is one flat list:
+    pocketsphinx decodes the nested groups differently even when their priors are the same (the
+    demo's "hand over" was heard as "fellow").
+    """
+    if not garbage or garbage_prior == 1.0:
+        # flat: the same priors, and pocketsphinx searches it otherwise than the nested groups
+        alternatives = " | ".join([*phrases, *garbage])
+    else:
+        weight = garbage_prior * len(garbage) / len(phrases)
+        alternatives = f"/1/ ({' | '.join(phrases)}) | /{weight:.6g}/ ({' | '.join(garbage)})"
     return f"#JSGF V1.0;\ngrammar {_SEARCH};\npublic <utterance> = {alternatives};\n"
 
 
@@ -76,7 +108,14 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
                 raise CollabError(f"pocketsphinx {what} {path} does not exist")
         try:
             self._decoder = pocketsphinx.Decoder(
-                hmm=str(hmm), dict=str(dictionary), lm=None, loglevel="ERROR"
+                hmm=str(hmm),
+                dict=str(dictionary),
+                lm=None,
+                loglevel="ERROR",
+                beam=c.beam,
+                pbeam=c.beam,
+                wbeam=c.word_beam,
+                topn=c.top_gaussians,
             )
         except RuntimeError as exc:
             raise CollabError(f"pocketsphinx could not load {hmm} ({exc})") from None
@@ -89,7 +128,7 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
                 f'{missing[0]} = ["K UW K AH"] (ARPAbet phones)'
             )
         self.garbage = self._garbage(vocabulary, dictionary, language_model)
-        grammar = jsgf_grammar(list(vocabulary.phrases), self.garbage)
+        grammar = jsgf_grammar(list(vocabulary.phrases), self.garbage, c.garbage_prior)
         self._decoder.add_jsgf_string(_SEARCH, grammar)
         self._decoder.activate_search(_SEARCH)
         self._rng = np.random.default_rng(c.seed)
@@ -143,6 +182,27 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         c = self.config
         if c.garbage_near_pool == 0:
             return []
+        if not c.cache:
+            return self._build_garbage(vocabulary, dictionary, language_model)
+        key = [
+            f"garbage {GARBAGE_VERSION}",
+            f"frequent {c.garbage_frequent} pool {c.garbage_near_pool}",
+            file_stamp(dictionary),
+            file_stamp(language_model),
+            *sorted(vocabulary.phrases),
+            *(f"{w} {' | '.join(p)}" for w, p in sorted(vocabulary.pronunciations.items())),
+        ]
+        return cached_lines(
+            c.cache_dir or user_cache_dir(),
+            "garbage",
+            key,
+            lambda: self._build_garbage(vocabulary, dictionary, language_model),
+        )
+
+    def _build_garbage(
+        self, vocabulary: Vocabulary, dictionary: Path, language_model: Path
+    ) -> list[str]:
+        c = self.config
         pronunciations = Lexicon.read_dictionary(dictionary)
         for word, prons in vocabulary.pronunciations.items():
             pronunciations[word] = (

@@ -40,7 +40,7 @@ def test_a_custom_vocabulary_gives_the_documented_json(
     )
     results = json.loads(capsys.readouterr().out)
     for key in ("recall", "recall_overall", "false_accept_rate", "confusions", "latency_ms_median",
-                "real_time_factor", "clips"):  # fmt: skip
+                "real_time_factor", "real_time_factor_wall", "clips"):  # fmt: skip
         assert key in results
     assert results["clips"] == 5
     assert results["positive_clips"] == 3 and results["negative_clips"] == 2
@@ -58,6 +58,16 @@ def test_noise_is_mixed_from_the_noise_folder(
     out = capsys.readouterr().out
     assert "(4 clips, pocketsphinx, noise at 20 dB SNR)" in out
     assert "false accepts" in out
+
+
+def test_a_split_takes_only_its_voices(folder: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (folder / "splits.toml").write_text('dev = ["yes_flite-slt", "bed_flite-slt"]\n')
+    assert main(["eval", "speech", str(folder), "--split", "dev", "--json"]) == 0
+    results = json.loads(capsys.readouterr().out)
+    assert results["clips"] == 2 and results["recall"] == {"yes": 1.0}
+    assert main(["eval", "speech", str(folder), "--split", "test"]) == 2
+    assert "--split test: not a list of clip names" in capsys.readouterr().err
+    (folder / "splits.toml").unlink()
 
 
 def test_bad_folders_are_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

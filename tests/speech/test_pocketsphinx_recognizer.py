@@ -44,7 +44,7 @@ def hear(recognizer: PocketsphinxRecognizer, samples: np.ndarray) -> list[VoiceE
     ("clip", "intent"),
     [
         ("stop/flite-slt.wav", "stop"),
-        ("stop/festival-kal_diphone.wav", "stop"),
+        ("robot_stop/festival-kal_diphone.wav", "stop"),
         ("yes/flite-slt.wav", "yes"),
         ("follow_me/flite-rms.wav", "follow"),
     ],
@@ -83,15 +83,35 @@ def test_two_commands_in_one_stream_are_two_events(recognizer: PocketsphinxRecog
 def test_the_garbage_holds_no_command_and_no_homophone(recognizer: PocketsphinxRecognizer) -> None:
     garbage = set(recognizer.garbage)
     assert {"go", "stock", "step"} <= garbage  # a frequent word and near misses
-    assert not garbage & set(recognizer.vocabulary.words)
+    assert {"start", "move"} <= garbage  # parts of phrases are not commands when said alone
+    assert not garbage & {p for p in recognizer.vocabulary.phrases if " " not in p}
     assert not {"write", "rite", "know"} & garbage  # homophones of "right" and "no"
     assert one_substitution_apart(("S", "T", "AA", "P"), ("S", "T", "AA", "K"))
     assert not one_substitution_apart(("S", "T", "AA", "P"), ("S", "T", "AA", "M", "P"))
 
 
+def test_the_garbage_list_is_cached_per_vocabulary(tmp_path: Path) -> None:
+    """The cached list is the one built; a second recognizer reads it; a vocabulary has its own."""
+    vocabulary = load_vocabulary()
+    built = PocketsphinxRecognizer(vocabulary, PocketsphinxConfig(cache=False)).garbage
+    config = PocketsphinxConfig(cache_dir=tmp_path)
+    assert PocketsphinxRecognizer(vocabulary, config).garbage == built
+    [path] = tmp_path.glob("garbage-*.txt")
+    path.write_text("stock\nstep\n")
+    assert PocketsphinxRecognizer(vocabulary, config).garbage == ["stock", "step"]
+    PocketsphinxRecognizer(vocabulary_from_dict({"intents": {"stop": ["stop"]}}), config)
+    assert len(list(tmp_path.glob("garbage-*.txt"))) == 2
+
+
 def test_the_grammar_is_phrases_or_garbage() -> None:
-    grammar = jsgf_grammar(["stop", "robot stop"], ["top"])
-    assert grammar.endswith("public <utterance> = stop | robot stop | top;\n")
+    """Each garbage word has garbage_prior times the prior of each phrase."""
+    grammar = jsgf_grammar(["stop", "robot stop"], ["top", "shop", "stock", "step"], 1e-6)
+    assert grammar.endswith(
+        "public <utterance> = /1/ (stop | robot stop) | /2e-06/ (top | shop | stock | step);\n"
+    )
+    assert jsgf_grammar(["stop"], []).endswith("public <utterance> = stop;\n")
+    flat = jsgf_grammar(["stop", "robot stop"], ["top"], 1.0)
+    assert flat.endswith("public <utterance> = stop | robot stop | top;\n")
 
 
 def test_a_custom_vocabulary_with_a_new_word(tmp_path: Path) -> None:
@@ -125,3 +145,5 @@ def test_bad_settings_are_refused() -> None:
         PocketsphinxConfig(garbage_frequent=10, garbage_near_pool=5)
     with pytest.raises(CollabError, match=r"min_confidence 1\.5"):
         PocketsphinxConfig(min_confidence=1.5)
+    with pytest.raises(CollabError, match=r"garbage_prior 0\.0: valid: \(0, 1\]"):
+        PocketsphinxConfig(garbage_prior=0.0)
