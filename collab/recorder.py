@@ -54,8 +54,10 @@ class SessionRecorder:
         self.record_depth = depth
         self._overwrite = overwrite
         self.writer: RecordingWriter | None = None
+        self._session: Session | None = None
 
     def begin(self, session: Session) -> None:
+        self._session = session
         self.directory.mkdir(parents=True, exist_ok=True)
         camera = session.perception.camera
         self.writer = RecordingWriter(
@@ -101,8 +103,13 @@ class SessionRecorder:
         self._writer().timeline(event.t_event, tick, "voice", text, data)
 
     def close(self, summary: Summary | None = None) -> None:
-        if self.writer is not None:
-            self.writer.close(None if summary is None else _deterministic(summary.to_json_dict()))
+        if self.writer is None:
+            return
+        if summary is not None:
+            self.writer.close(_deterministic(summary.to_json_dict()))
+        else:  # the run ended on an exception: say which
+            error = self._session.error if self._session is not None else None
+            self.writer.close({"error": error or "the session ended without a summary"})
 
     def _writer(self) -> RecordingWriter:
         if self.writer is None:

@@ -154,6 +154,9 @@ def read_audio(directory: Path, notes: list[str], complete: bool) -> AudioTrack 
     )
 
 
+MAX_TICK = 10**12  # [ticks] 31 years at 1 kHz
+
+
 def read_depth_index(
     directory: Path, notes: list[str]
 ) -> tuple[tuple[int, ...], tuple[float, ...]]:
@@ -166,6 +169,9 @@ def read_depth_index(
     for line, (tick_text, t_text) in zip(rows.lines, rows.fields, strict=True):
         where = f"{path}: line {line}"
         tick = parse_int(tick_text, where, "tick")
+        if not 0 <= tick < MAX_TICK:  # it names a file: a name the file system takes
+            shown = str(tick) if len(str(tick)) <= 20 else f"{str(tick)[:20]}..."
+            raise CollabError(f"{where}: tick {shown}; a tick is in [0, {MAX_TICK:.0e})")
         if ticks and tick <= ticks[-1]:
             raise CollabError(f"{where}: tick {tick} after {ticks[-1]}; ticks must increase")
         if not (directory / DEPTH_DIR / f"{tick}.png").exists():

@@ -127,6 +127,7 @@ class Session:
         self._gestures = 0
         self._utterances: list[dict[str, Any]] = []
         self._contact_ticks = {"unintended": 0, "intended": 0, "scripted": 0}
+        self.error: str | None = None  # what ended the run, when it ended on an exception
 
     def run(self, progress: ProgressCallback | None = None) -> Summary:
         config = self.config
@@ -152,6 +153,9 @@ class Session:
                     progress(tick / n_ticks)
             summary = self._summary(ticks_done, time.perf_counter() - wall_start)
             summary.stopped_by = self._stop_cause
+        except BaseException as exc:
+            self.error = f"{type(exc).__name__}: {exc}"  # for loggers closing without a summary
+            raise
         finally:
             gc.unfreeze()
             self.logger.close(summary)

@@ -118,7 +118,8 @@ def test_a_run_that_dies_of_an_exception_leaves_what_it_did_up_to_the_exception(
     assert run.code == 1 and "RuntimeError: scripted crash at 2.500 s" in run.stderr
     recording = _open(run.record)
     assert recording.complete and recording.summary is not None
-    assert recording.summary["session"] == {}  # no summary: the run did not end
+    # no summary (the run did not end), but what ended it
+    assert recording.summary["session"] == {"error": "RuntimeError: scripted crash at 2.500 s"}
     last_t = recording.skeletons[-1][1].t
     assert CRASH_S - 0.04 < last_t <= CRASH_S
     rrd = read_recording(run.rrd)
