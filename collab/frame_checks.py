@@ -30,24 +30,19 @@ def _depth_counts(
     image's bits copied into `previous` for the next frame."""
     h, w = depth.shape
     readings = infinite = not_positive = far = 0
-    identical = True
+    differ = 0
     for v in range(h):
-        for u in range(w):
+        for u in range(w):  # without branches, so that it vectorises (NaN counts nowhere)
             b = bits[v, u]
-            if b != previous[v, u]:
-                identical = False
-                previous[v, u] = b
+            differ |= b ^ previous[v, u]
+            previous[v, u] = b
             z = depth[v, u]
-            if z != z:
-                continue  # NaN: no reading
-            if z == np.inf or z == -np.inf:
-                infinite += 1
-            elif z <= 0.0:
-                not_positive += 1
-            elif z > far_m:
-                far += 1
-            else:
-                readings += 1
+            inf = abs(z) == np.inf
+            infinite += inf
+            not_positive += (z <= 0.0) and not inf
+            far += (z > far_m) and not inf
+            readings += (z > 0.0) and (z <= far_m)
+    identical = differ == 0
     return readings, infinite, not_positive, far, identical
 
 
