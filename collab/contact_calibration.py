@@ -111,6 +111,28 @@ def simulated_cell(
     return SimulatedCell(arm=arm, controller=controller)
 
 
+def moving_arm(
+    nominal: RobotModel,
+    *,
+    seed: int,
+    sim: SimConfig,
+    friction_spread: float,
+    speed_fraction: float,
+    period_s: float,  # [s]
+) -> tuple[SimulatedCell, RandomJointMotion, np.random.Generator]:
+    """An arm of its own true dynamics (from `seed`) at the rest posture, and random joint
+    motion for it (from `seed + 1`; the generator is returned for what else the caller draws)."""
+    q0 = rest_posture()
+    cell = simulated_cell(
+        nominal, seed=seed, sim=sim, friction_spread=friction_spread, q0=q0, period_s=period_s
+    )
+    rng = np.random.default_rng(seed + 1)
+    motion = RandomJointMotion(
+        robot=nominal, q0=q0, period_s=period_s, rng=rng, speed_fraction=speed_fraction
+    )
+    return cell, motion, rng
+
+
 def rest_posture() -> FloatArray:
     """[rad] the scenarios' default start posture."""
     posture: FloatArray = np.radians(np.array(RobotConfig().q0_deg))
@@ -152,21 +174,13 @@ def free_motion(
 ) -> tuple[FloatArray, FloatArray]:
     """One arm's free motion: (u_k, dq_{k-1}) of the friction-free residual, (samples, n) each."""
     period = settings.period_s
-    q0 = rest_posture()
-    cell = simulated_cell(
+    cell, motion, _ = moving_arm(
         nominal,
         seed=seed,
         sim=sim,
         friction_spread=settings.friction_spread,
-        q0=q0,
-        period_s=period,
-    )
-    motion = RandomJointMotion(
-        robot=nominal,
-        q0=q0,
-        period_s=period,
-        rng=np.random.default_rng(seed + 1),
         speed_fraction=settings.speed_fraction,
+        period_s=period,
     )
     residual = MomentumResidual(robot=nominal, gain_1_s=settings.gain_1_s, period_s=period)
     n_ticks = round(settings.duration_s / period)

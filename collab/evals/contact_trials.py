@@ -9,9 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from collab.config import SimConfig
-from collab.contact_calibration import rest_posture, simulated_cell
+from collab.contact_calibration import moving_arm
 from collab.sim.contacts import ScriptedContact, ScriptedContacts
-from collab.sim.motion import RandomJointMotion
 from collab.sim.truth import ContactTruth
 from perception.contact import ContactEstimator, ContactLocation, ContactPercept
 from perception.contact_calibration import ContactCalibration
@@ -135,18 +134,13 @@ def run_contact_trial(
     settings: TrialSettings,
 ) -> ContactTrial:
     period = settings.period_s
-    q0 = rest_posture()
-    cell = simulated_cell(
+    cell, motion, rng = moving_arm(
         nominal,
         seed=seed,
         sim=sim,
         friction_spread=settings.friction_spread,
-        q0=q0,
+        speed_fraction=settings.speed_fraction,
         period_s=period,
-    )
-    rng = np.random.default_rng(seed + 1)
-    motion = RandomJointMotion(
-        robot=nominal, q0=q0, period_s=period, rng=rng, speed_fraction=settings.speed_fraction
     )
     drawn = random_contact(nominal, rng, settings)
     given = ContactEstimator(robot=nominal, calibration=calibration, period_s=period)
@@ -250,21 +244,13 @@ def run_free_motion(
     progress: Progress | None = None,
 ) -> FreeMotionRun:
     period = settings.period_s
-    q0 = rest_posture()
-    cell = simulated_cell(
+    cell, motion, _ = moving_arm(
         nominal,
         seed=seed,
         sim=sim,
         friction_spread=settings.friction_spread,
-        q0=q0,
-        period_s=period,
-    )
-    motion = RandomJointMotion(
-        robot=nominal,
-        q0=q0,
-        period_s=period,
-        rng=np.random.default_rng(seed + 1),
         speed_fraction=settings.speed_fraction,
+        period_s=period,
     )
     estimator = ContactEstimator(robot=nominal, calibration=calibration, period_s=period)
     estimator.reset(cell.read(0, 0.0).joints)

@@ -76,20 +76,38 @@ def sense(
     h, w = ideal.shape
     fb = focal_px * baseline_m
     for v in range(h):
-        lowest = np.inf
-        for u in range(w - 1, -1, -1):
-            z = ideal[v, u]
-            if z == np.inf:
-                out[v, u] = np.nan
-                continue
-            xp = u - fb / z
-            if xp > lowest + 0.5 or z < z_min or z > z_max:
-                out[v, u] = np.nan
-            else:
-                sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4)
-                out[v, u] = np.float32(np.round((z + sigma * noise[v, u]) * 1000.0) / 1000.0)
-            if xp < lowest:
-                lowest = xp
+        _sense_span(ideal, noise, v, w - 1, 0, np.inf, fb, z_min, z_max, out)
+
+
+@numba.njit(cache=True)
+def _sense_span(
+    ideal: FloatArray,
+    noise: FloatArray,
+    v: int,
+    u_from: int,
+    u_to: int,
+    lowest: float,
+    fb: float,
+    z_min: float,
+    z_max: float,
+    out: FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """Row v from column u_from down to u_to, right to left: a pixel whose projector coordinate
+    u - f b / z exceeds the least one right of it (`lowest`, at the start the scan state right of
+    u_from) is in shadow; the others get the range limits, axial noise and 1 mm steps."""
+    for u in range(u_from, u_to - 1, -1):
+        z = ideal[v, u]
+        if z == np.inf:
+            out[v, u] = np.nan
+            continue
+        xp = u - fb / z
+        if xp > lowest + 0.5 or z < z_min or z > z_max:
+            out[v, u] = np.nan
+        else:
+            sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4)
+            out[v, u] = np.float32(np.round((z + sigma * noise[v, u]) * 1000.0) / 1000.0)
+        if xp < lowest:
+            lowest = xp
 
 
 @numba.njit(cache=True)
@@ -154,19 +172,7 @@ def sense_over_background(
         out[v, :start] = background_reading[v, :start]
         out[v, hi + 1 :] = background_reading[v, hi + 1 :]
         lowest = background_lowest[v, hi + 1]
-        for u in range(hi, start - 1, -1):
-            z = ideal[v, u]
-            if z == np.inf:
-                out[v, u] = np.nan
-                continue
-            xp = u - fb / z
-            if xp > lowest + 0.5 or z < z_min or z > z_max:
-                out[v, u] = np.nan
-            else:
-                sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4)
-                out[v, u] = np.float32(np.round((z + sigma * noise[v, u]) * 1000.0) / 1000.0)
-            if xp < lowest:
-                lowest = xp
+        _sense_span(ideal, noise, v, hi, start, lowest, fb, z_min, z_max, out)
 
 
 class SimulatedDepthCamera:
