@@ -60,7 +60,7 @@ class AvoidanceConfig:
 
 def scale_to_limits(dq: FloatArray, dq_max: FloatArray) -> FloatArray:
     """dq scaled by one factor so that no joint exceeds its velocity limit."""
-    ratio = max(abs(float(v)) / float(limit) for v, limit in zip(dq, dq_max, strict=True))
+    ratio = float((np.abs(dq) / dq_max).max())
     return dq / ratio if ratio > 1.0 else dq
 
 
@@ -263,7 +263,7 @@ class SafetyFilter:
             near_lower, near_upper = self._restrictions_cache
             lower, upper = np.maximum(lower, near_lower), np.minimum(upper, near_upper)
         self.last_lower, self.last_upper = lower, upper
-        target = np.clip(dq, lower, upper)
+        target = np.minimum(np.maximum(dq, lower), upper)  # np.clip, without its overhead
         self.last_guarded = False
         if (
             depth is not None
@@ -283,7 +283,7 @@ class SafetyFilter:
         points = self.robot.control_point_positions(q)
         towards = depth.nearest[near] - points[near]
         velocity = np.einsum("nij,j->ni", self.robot.control_point_jacobians(q)[near], dq)
-        return bool(np.any(np.einsum("ni,ni->n", velocity, towards) > 1e-9))
+        return bool((np.einsum("ni,ni->n", velocity, towards) > 1e-9).any())
 
     def _restrictions(self, q: FloatArray, depth: DepthPercept) -> tuple[FloatArray, FloatArray]:
         points = self.robot.control_point_positions(q)

@@ -37,6 +37,7 @@ class JerkLimiter:
     ) -> None:
         n = len(q0)
         self._dq_max = np.asarray(dq_max, dtype=float)
+        self._dq_min = -self._dq_max
         self._otg = Ruckig(n, period_s)
         self._input = InputParameter(n)
         self._output = OutputParameter(n)
@@ -62,8 +63,9 @@ class JerkLimiter:
 
     def step(self, target_velocity: FloatArray) -> JointReference:
         """Advance one cycle towards `target_velocity` [rad/s] (clipped to the velocity limit)."""
-        target = np.clip(target_velocity, -self._dq_max, self._dq_max)
-        target[~np.isfinite(target)] = 0.0
+        target = np.minimum(np.maximum(target_velocity, self._dq_min), self._dq_max)
+        if not np.isfinite(target).all():
+            target[~np.isfinite(target)] = 0.0
         self._input.target_velocity = target.tolist()
         result = self._otg.update(self._input, self._output)
         if result not in (Result.Working, Result.Finished):

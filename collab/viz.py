@@ -70,6 +70,8 @@ _SKELETON_COLOR = (20, 220, 120)
 _CONTACT_COLOR = (255, 30, 30)
 FORCE_ARROW_M_PER_N = 0.01  # [m/N]
 _BONE_INDEX = np.array([[a, b] for a, b in BONES])
+SKELETON_JOINTS = "world/person/skeleton/joints"
+SKELETON_BONES = "world/person/skeleton/bones"
 _OBSTACLE_COLOR = (255, 220, 0)
 _REPULSION_COLOR = (200, 0, 255)
 MAX_OBSTACLE_POINTS = 4000  # obstacle points logged per frame (a subsample beyond that)
@@ -80,9 +82,12 @@ def depth_png(depth: FloatArray, downsample: int) -> bytes:
     """A depth image as a 16-bit PNG in millimetres, 0 for no reading (the TUM RGB-D convention)."""
     small = depth[::downsample, ::downsample]
     mm = np.where(np.isfinite(small), np.round(small * 1000.0), 0.0)
-    ok, data = cv2.imencode(
-        ".png", np.clip(mm, 0, 65535).astype(np.uint16), [cv2.IMWRITE_PNG_COMPRESSION, 1]
-    )
+    # fast zlib with run-length matching: on the noisy depth of the cell a third faster than
+    # the default strategy, and the file no larger
+    options = [
+        cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY, cv2.IMWRITE_PNG_STRATEGY_RLE
+    ]  # fmt: skip
+    ok, data = cv2.imencode(".png", np.clip(mm, 0, 65535).astype(np.uint16), options)
     if not ok:
         raise ValueError("PNG encoding of a depth image failed")
     return bytes(data.tobytes())
@@ -250,12 +255,22 @@ class RerunLogger:
         )
         self._body = _SceneRows("world/person/body", rr.Capsules3D, SCENE_BATCH)
         self._repulsion_rows = _SceneRows("world/repulsion", rr.Arrows3D, SCENE_BATCH)
-        self._scene_rows = [self._links, self._control_point_rows, self._body, self._repulsion_rows]
-        for entity, archetype in (
-            ("world/person/skeleton/joints", rr.Points3D.from_fields(radii=0.02)),
-            ("world/person/skeleton/bones", rr.LineStrips3D.from_fields(radii=0.006)),
-        ):
-            rec.log(entity, archetype.from_fields(colors=_SKELETON_COLOR), static=True)
+        self._joints = _SceneRows(SKELETON_JOINTS, rr.Points3D, SCENE_BATCH)
+        self._bones = _SceneRows(SKELETON_BONES, rr.LineStrips3D, SCENE_BATCH)
+        self._scene_rows = [
+            self._links, self._control_point_rows, self._body, self._repulsion_rows, self._joints,
+            self._bones,
+        ]  # fmt: skip
+        rec.log(
+            SKELETON_JOINTS,
+            rr.Points3D.from_fields(radii=0.02, colors=_SKELETON_COLOR),
+            static=True,
+        )
+        rec.log(
+            SKELETON_BONES,
+            rr.LineStrips3D.from_fields(radii=0.006, colors=_SKELETON_COLOR),
+            static=True,
+        )
         joints = list(session.robot.joint_names)
         for name in ("position", "velocity", "torque", "tracking_error"):
             rec.log(f"plots/joints/{name}", rr.SeriesLines(names=joints), static=True)
@@ -611,9 +626,11 @@ class RerunLogger:
     def _log_skeleton(self, tick: int, skeleton: Skeleton | None) -> None:
         if skeleton is None or self._camera is None:
             return
-        self._at(tick, skeleton.t)
         if not skeleton.tracked:
             if self._skeleton_shown:
+                self._at(tick, skeleton.t)
+                self._joints.flush(self.rec)  # the poses before the clear, then the clear
+                self._bones.flush(self.rec)
                 self.rec.log("world/person/skeleton", rr.Clear(recursive=True))
             self._skeleton_shown = False
             return
@@ -623,10 +640,8 @@ class RerunLogger:
         self._skeleton_t = skeleton.t
         T = self._camera.T_world_camera
         world = skeleton.positions @ T[:3, :3].T + T[:3, 3]
-        self.rec.log("world/person/skeleton/joints", rr.Points3D.from_fields(positions=world))
-        self.rec.log(
-            "world/person/skeleton/bones", rr.LineStrips3D.from_fields(strips=world[_BONE_INDEX])
-        )
+        self._joints.add(self.rec, tick, skeleton.t, positions=world)
+        self._bones.add(self.rec, tick, skeleton.t, strips=world[_BONE_INDEX])
 
     @staticmethod
     def blueprint() -> rrb.Blueprint:

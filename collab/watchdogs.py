@@ -191,12 +191,18 @@ class Watchdogs:
         depth = self._depth(raw.depth, t)
         if raw.audio and "audio" in self.watches and "audio" not in failed:
             self.worked("audio", t)
+        skeleton = self._skeleton(raw.skeleton, t)
+        if (
+            fresh and not failed and raw.t == t and raw.tick == tick
+            and depth is raw.depth and skeleton is raw.skeleton
+        ):  # fmt: skip
+            return Screened(raw, robot_fresh=True)  # nothing refused: the observation as it came
         return Screened(
             Observation(
                 t=t, tick=tick, joints=self.joints,
                 # without this tick's joint state the robot cannot be told from its image
                 depth=depth if fresh else None,
-                skeleton=self._skeleton(raw.skeleton, t),
+                skeleton=skeleton,
                 audio=raw.audio if "audio" not in failed else (),
             ),
             robot_fresh=fresh,

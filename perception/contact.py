@@ -127,7 +127,7 @@ class ContactEstimator:
         self._history.append(r)
         self._t += self._period_s
         thresholds = self.thresholds
-        within = bool(np.all(np.abs(r) <= thresholds))
+        within = bool((np.abs(r) <= thresholds).all())
         if not within:
             self._quiet_since = None
         elif self._quiet_since is None:

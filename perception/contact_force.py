@@ -46,13 +46,15 @@ def force_from_residual(
     """
     J_t = np.asarray(J_c, dtype=float).T
     U, s, Vt = np.linalg.svd(J_t, full_matrices=False)
-    kept = s >= min_singular
-    coefficients = np.where(kept, (U.T @ residual) / np.where(kept, s, 1.0), 0.0)
+    singular_min = float(s[-1])  # the SVD sorts them, largest first
+    observable = singular_min >= min_singular
+    if observable:
+        coefficients = (U.T @ residual) / s
+    else:
+        kept = s >= min_singular
+        coefficients = np.where(kept, (U.T @ residual) / np.where(kept, s, 1.0), 0.0)
     force = Vt.T @ coefficients
     misfit = float(np.linalg.norm(residual - J_t @ force))
     return ForceEstimate(
-        force=force,
-        observable=bool(np.all(kept)),
-        singular_min=float(s.min()),
-        misfit_nm=misfit,
+        force=force, observable=observable, singular_min=singular_min, misfit_nm=misfit
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -47,10 +48,16 @@ class FrictionModel:
         """No friction on n joints."""
         return cls(viscous_nm_s_rad=(0.0,) * n, coulomb_nm=(0.0,) * n)
 
+    @cached_property
+    def _coefficients(self) -> tuple[FloatArray, FloatArray]:
+        """(F_v, F_c) as arrays, made once: torque runs every control cycle."""
+        return np.asarray(self.viscous_nm_s_rad), np.asarray(self.coulomb_nm)
+
     def torque(self, dq: FloatArray) -> FloatArray:
         """tau_f(dq) [Nm] for joint velocities dq [rad/s]."""
-        viscous = np.asarray(self.viscous_nm_s_rad) * dq
-        coulomb = np.asarray(self.coulomb_nm) * np.tanh(dq / self.smoothing_rad_s)
+        viscous_nm_s_rad, coulomb_nm = self._coefficients
+        viscous = viscous_nm_s_rad * dq
+        coulomb = coulomb_nm * np.tanh(dq / self.smoothing_rad_s)
         return np.asarray(-(viscous + coulomb))
 
 

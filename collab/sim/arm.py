@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -20,9 +21,14 @@ class Friction:
     coulomb_nm: tuple[float, ...]  # [Nm] per joint
     smoothing_rad_s: float = 0.02  # [rad/s] tanh width that smooths Coulomb's sign change
 
+    @cached_property
+    def _coefficients(self) -> tuple[FloatArray, FloatArray]:
+        return np.asarray(self.viscous_nm_s_rad), np.asarray(self.coulomb_nm)
+
     def torque(self, dq: FloatArray) -> FloatArray:
-        viscous = np.asarray(self.viscous_nm_s_rad) * dq
-        coulomb = np.asarray(self.coulomb_nm) * np.tanh(dq / self.smoothing_rad_s)
+        viscous_nm_s_rad, coulomb_nm = self._coefficients
+        viscous = viscous_nm_s_rad * dq
+        coulomb = coulomb_nm * np.tanh(dq / self.smoothing_rad_s)
         return np.asarray(-(viscous + coulomb))
 
 
@@ -54,6 +60,7 @@ class SimulatedArm:
         self.model = model
         self.friction = friction
         self.period_s = period_s
+        self._tau_min = -np.asarray(model.tau_max)
         self._q = np.array(q0, dtype=float)
         self._dq = np.zeros(model.nq)
         self._q.setflags(write=False)
@@ -75,7 +82,7 @@ class SimulatedArm:
 
     def step(self, tau_motor: FloatArray, external: Sequence[PointForce] = ()) -> None:
         model = self.model
-        self.tau_motor = np.clip(tau_motor, -model.tau_max, model.tau_max)
+        self.tau_motor = np.minimum(np.maximum(tau_motor, self._tau_min), model.tau_max)
         self.tau_motor.setflags(write=False)
         tau = self.tau_motor + self.friction.torque(self._dq)
         tau_ext = np.zeros(model.nq)
@@ -88,9 +95,9 @@ class SimulatedArm:
         ddq = model.forward_dynamics(self._q, self._dq, tau)
         dq = self._dq + ddq * self.period_s
         q = self._q + dq * self.period_s
-        if np.any(q < model.q_min) or np.any(q > model.q_max):
+        stopped = (q < model.q_min) | (q > model.q_max)
+        if stopped.any():
             self.end_stop_hits += 1
-            stopped = (q < model.q_min) | (q > model.q_max)
             q = np.clip(q, model.q_min, model.q_max)
             dq[stopped] = 0.0
         q.setflags(write=False)

@@ -177,7 +177,7 @@ class SimulatedCell:
     def command(self, reference: JointReference) -> None:
         q, dq = self.arm.q, self.arm.dq
         self.max_tracking_error_rad = max(
-            self.max_tracking_error_rad, float(np.max(np.abs(reference.q - q)))
+            self.max_tracking_error_rad, float(np.abs(reference.q - q).max())
         )
         forces = self._contact_forces(self._t, refresh=self._steps % self._body_every == 0)
         self._steps += 1

@@ -141,10 +141,15 @@ class FaultySource:
             if fault.kind == "raises":
                 message = f"OSError: [Errno {errno.EIO}] input/output error (scripted fault)"
                 errors = (*errors, StreamError(sensor="audio", message=message))
+        jump = self.clock.active(t)
+        if (
+            robot is None and fault is None and jump is None
+            and depth is observation.depth and skeleton is observation.skeleton
+        ):  # fmt: skip
+            return observation  # no fault now: the observation as it came
         out = dataclasses.replace(
             observation, joints=joints, depth=depth, skeleton=skeleton, audio=audio, errors=errors
         )
-        jump = self.clock.active(t)
         return out if jump is None else _shifted(out, jump.jump_s)
 
 

@@ -50,6 +50,9 @@ class Pose:
     sway: tuple[float, float] = (0.0, 0.0)  # [m] offset of the upper body, in W
 
 
+_IDENTITY = np.eye(3)
+
+
 def _rz(yaw: float) -> FloatArray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -117,16 +120,19 @@ def skeleton_of(pose: Pose, *, height_m: float, floor_z: float) -> FloatArray:
         lateral = R[:, 1]
         reach = (UPPER_ARM_H + FOREARM_H + HAND_H) * H - 1e-4  # a straight arm needs no lean
         lean = 0.0
+        about_lateral = _axis_terms(lateral)
         for side, target in targets.items():
-            shoulder = world[_ARM[side][0]]
+            arm = world[_ARM[side][0]] - pelvis
+            goal = np.asarray(target)
             for step in range(24):
                 angle = step * MAX_LEAN_RAD / 23
-                leaned = pelvis + _axis_rotation(lateral, angle) @ (shoulder - pelvis)
-                if np.linalg.norm(np.asarray(target) - leaned) <= reach:
+                rotation = _rotation(about_lateral, angle) if step else _IDENTITY  # upright first
+                leaned = pelvis + rotation @ arm
+                if np.linalg.norm(goal - leaned) <= reach:
                     break
             lean = max(lean, angle)
         if lean > 0:
-            R_lean = _axis_rotation(lateral, lean)
+            R_lean = _rotation(about_lateral, lean)
             world[_UPPER_BODY] = (world[_UPPER_BODY] - pelvis) @ R_lean.T + pelvis
         for side, target in targets.items():
             shoulder_j, elbow_j, wrist_j, hand_j = _ARM[side]
@@ -144,11 +150,18 @@ def skeleton_of(pose: Pose, *, height_m: float, floor_z: float) -> FloatArray:
     return np.asarray(world)
 
 
-def _axis_rotation(axis: FloatArray, angle: float) -> FloatArray:
-    """Rotation by `angle` about the unit `axis` (Rodrigues); positive leans the body forward."""
+def _axis_terms(axis: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(K, K^2) of Rodrigues' formula for the axis, K the cross-product matrix of its unit."""
     k = np.asarray(axis) / np.linalg.norm(axis)
     K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.asarray(np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K))
+    return K, K @ K
+
+
+def _rotation(terms: tuple[FloatArray, FloatArray], angle: float) -> FloatArray:
+    """Rotation by `angle` [rad] about an axis given by its `_axis_terms` (Rodrigues);
+    positive about the person's lateral axis leans the body forward."""
+    K, K2 = terms
+    return np.asarray(_IDENTITY + math.sin(angle) * K + (1 - math.cos(angle)) * K2)
 
 
 def _with_hand(pose: Pose, side: str, target: tuple[float, float, float] | None) -> Pose:
