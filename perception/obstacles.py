@@ -31,6 +31,27 @@ def _find(parent: IntArray, i: int) -> int:  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _hits(
+    depth: FloatArray, threshold: FloatArray, background: FloatArray, occupied: bool, hit: IntArray
+) -> None:  # pragma: no cover - compiled
+    """hit[v, u] = 1 for an obstacle pixel, 0 otherwise: a reading nearer than the threshold, or
+    (`occupied`) no reading where the background had one and the robot is not. Without branches
+    on the pixels, so that it vectorises (NaN is nearer than nothing)."""
+    h, w = depth.shape
+    if occupied:
+        for v in range(h):
+            for u in range(w):
+                d = depth[v, u]
+                t = threshold[v, u]
+                b = background[v, u]
+                hit[v, u] = (d < t) | ((d != d) & (b < np.inf) & (t == b))
+    else:
+        for v in range(h):
+            for u in range(w):
+                hit[v, u] = depth[v, u] < threshold[v, u]
+
+
+@numba.njit(cache=True)
 def _obstacle_rows(
     depth: FloatArray,
     threshold: FloatArray,
@@ -41,37 +62,41 @@ def _obstacle_rows(
     runs: IntArray,
     values: FloatArray,
     row_first: IntArray,
+    hit: IntArray,
 ) -> tuple[IntArray, IntArray, FloatArray]:  # pragma: no cover - compiled
     """The obstacle pixels as CSR rows (row_start, columns, depths), specks dropped, in one go:
-    runs of obstacle pixels per row, union-find over touching runs, then the kept runs' pixels.
-    `threshold` is min(background threshold, the robot's grown surface): one comparison a pixel;
-    `background` (the background threshold alone) is read only for pixels with no reading.
-    `runs` (4, h w / 2 + 1), `values` (h w,) and `row_first` (h + 1,) are scratch space, kept by
-    the caller: fresh arrays of that size every frame would cost more than the work."""
+    which pixels are obstacles (`_hits`), their runs per row, union-find over touching runs,
+    then the kept runs' pixels. `threshold` is min(background threshold, the robot's grown
+    surface): one comparison a pixel; `background` (the background threshold alone) is read only
+    for the no-reading policy "occupied". `runs` (4, h ceil(w / 2) + 1), `values` (h w,),
+    `row_first` (h + 1,) and `hit` (h, w rounded up to 8) uint8 are scratch space, kept by the
+    caller: fresh arrays of that size every frame would cost more than the work."""
     h, w = depth.shape
+    _hits(depth, threshold, background, occupied, hit[:, :w])
+    words = hit.view(np.uint64)  # eight pixels at a time: most of a frame is no obstacle
     starts, ends, run_row, first = runs[0], runs[1], runs[2], runs[3]
     n = 0
     m = 0
     for v in range(h):
         row_first[v] = n
         inside = False
-        for u in range(w):
-            d = depth[v, u]
-            if d != d:  # no reading: where the background had one and the robot is not
-                hit = occupied and background[v, u] < np.inf and threshold[v, u] == background[v, u]
-                d = near
-            else:
-                hit = d < threshold[v, u]
-            if hit:
+        u = 0
+        while u < w:
+            if not inside and words[v, u >> 3] == 0 and (u & 7) == 0:
+                u += 8
+                continue
+            if hit[v, u]:
+                d = depth[v, u]
                 if not inside:
                     starts[n], run_row[n], first[n] = u, v, m
                     inside = True
-                values[m] = d
+                values[m] = d if d == d else near  # no reading, taken at the near end
                 m += 1
             elif inside:
                 ends[n] = u - 1
                 n += 1
                 inside = False
+            u += 1
         if inside:
             ends[n] = w - 1
             n += 1
@@ -129,9 +154,12 @@ class ObstacleFinder:
         self.min_blob_px = min_blob_px
         self.occupied = no_reading == "occupied"
         self.near_range_m = near_range_m
-        self._runs = np.empty((4, height * width // 2 + 1), dtype=np.int64)
+        # at most one run every other pixel: ceil(w / 2) a row
+        self._runs = np.empty((4, height * ((width + 1) // 2) + 1), dtype=np.int64)
         self._values = np.empty(height * width, dtype=np.float64)
         self._row_first = np.zeros(height + 1, dtype=np.int64)
+        # whole 8-pixel words a row (the padding never hits)
+        self._hit = np.zeros((height, -(-width // 8) * 8), dtype=np.uint8)
 
     def find(
         self, depth: FloatArray, *, threshold: FloatArray, background_threshold: FloatArray
@@ -145,7 +173,7 @@ class ObstacleFinder:
         row_start, columns, depths = _obstacle_rows(
             np.asarray(depth, dtype=np.float32), threshold, background_threshold,
             self.occupied, self.near_range_m, self.min_blob_px,
-            self._runs, self._values, self._row_first,
+            self._runs, self._values, self._row_first, self._hit,
         )  # fmt: skip
         return ObstacleRows(row_start=row_start, columns=columns, depths=depths)
 

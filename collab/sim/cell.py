@@ -124,6 +124,13 @@ class SimulatedCell:
         self._person_cache = (t, value)
         return value
 
+    def _person_now(self, t: float) -> tuple[FloatArray, FloatArray] | None:
+        """The person at t, which the ground truth then shows."""
+        person = self._person_at(t)
+        truth = self.truth
+        truth.person_joints, truth.person_capsules = (None, None) if person is None else person
+        return person
+
     # --- source --------------------------------------------------------------------------------
 
     def read(self, tick: int, t: float) -> Observation:
@@ -131,14 +138,16 @@ class SimulatedCell:
         joints = JointState(
             q=self.arm.q, dq=self.arm.dq, tau=self.arm.tau_motor
         )  # read-only snapshots
-        person = self._person_at(t)
         depth: DepthFrame | None = None
         skeleton: Skeleton | None = None
-        if self.camera is not None and t >= self._next_frame_t - 1e-9:
+        frame_due = self.camera is not None and t >= self._next_frame_t - 1e-9
+        skeleton_due = self.tracker is not None and t >= self._next_skeleton_t - 1e-9
+        # the person only where a sensor sees them now (contact physics asks for them itself)
+        person = self._person_now(t) if frame_due or skeleton_due else None
+        if self.camera is not None and frame_due:
             self._next_frame_t += self.camera_period_s
             depth = self.camera.capture(t, self.moving_primitives(person))
             self.truth.depth_frames += 1
-        skeleton_due = self.tracker is not None and t >= self._next_skeleton_t - 1e-9
         if self.tracker is not None and skeleton_due:
             self._next_skeleton_t += self.tracker_period_s
             ideal, labels = (self.camera.ideal, self.camera.labels) if self.camera else (None, None)
@@ -187,21 +196,18 @@ class SimulatedCell:
 
     def _contact_forces(self, t: float, *, refresh: bool) -> tuple[PointForce, ...]:
         truth = self.truth
-        person = self._person_at(t)
         truth.contacts = self.scripted_truth
+        if not refresh and truth.distance_m > FINE_DISTANCE_M:
+            return ()  # far from the arm: the person and distances are refreshed at the body rate
+        person = self._person_now(t)
         if person is None:
-            truth.person_joints = truth.person_capsules = None
             truth.distance_m = math.inf
             truth.cp_distance_m = np.full(len(self._cp_distance), math.inf)
             self._previous[:] = 0.0
             return ()
-        joints, body = person
-        truth.person_joints, truth.person_capsules = joints, body
-        if not refresh and (
-            truth.distance_m > FINE_DISTANCE_M
-            or reach_gap(body, REACH_CENTRE, REACH_M) > FINE_GAP_M
-        ):
-            return ()  # far from the arm: distances are refreshed at the body rate only
+        _, body = person
+        if not refresh and reach_gap(body, REACH_CENTRE, REACH_M) > FINE_GAP_M:
+            return ()  # far from where the arm can reach: the same
         robot = self.arm.model
         q = self.arm.q
         caps = robot.capsules_world(q)

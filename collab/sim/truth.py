@@ -40,8 +40,10 @@ class GroundTruth:
     distance_m: float = math.inf  # least robot-body surface distance now (< 0: overlap)
     cp_distance_m: FloatArray = field(default_factory=lambda: np.full(0, math.inf))
     contacts: tuple[ContactTruth, ...] = ()  # every contact force on the arm now
-    person_joints: FloatArray | None = None  # (20, 3) true joints in W now
-    person_capsules: FloatArray | None = None  # (17, 7) body capsules in W now
+    # the person's true joints (20, 3) and body capsules (17, 7) in W: now at every camera or
+    # tracker frame and wherever the person is near the arm, else as of the last body-rate step
+    person_joints: FloatArray | None = None
+    person_capsules: FloatArray | None = None
     min_distance_m: float = math.inf  # over the run
     collision_ticks: int = 0  # ticks with any robot-person contact
     depth_frames: int = 0

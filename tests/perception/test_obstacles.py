@@ -98,3 +98,21 @@ def test_no_reading_pixels_are_ignored_or_taken_as_near_obstacles() -> None:
     assert len(occupied.columns) == 15 and np.all(occupied.depths == 0.5)
     with pytest.raises(ValueError, match="no_reading must be one of"):
         obstacle_rows(depth, background_threshold=threshold, robot_depth=robot, no_reading="guess")
+
+
+@pytest.mark.parametrize("width", [1, 7, 9, 161])
+def test_a_checkerboard_of_single_pixels_is_every_pixel(width: int) -> None:
+    """The most runs a frame can have (one every other pixel, odd widths included), and rows
+    whose length is no multiple of the eight pixels scanned at a time."""
+    v, u = np.mgrid[0:33, 0:width]
+    depth = np.where((u + v) % 2 == 0, 1.0, 3.0).astype(np.float32)
+    threshold = np.full(depth.shape, 2.0)
+    robot = np.full(depth.shape, np.inf)
+    image = obstacle_image(depth, background_threshold=threshold, robot_depth=robot, min_blob_px=1)
+    np.testing.assert_array_equal(np.isfinite(image), depth < 2.0)
+    np.testing.assert_array_equal(image[depth < 2.0], 1.0)
+    # 8-connected through their corners: one blob, kept whatever the speck size below its own
+    kept = obstacle_image(
+        depth, background_threshold=threshold, robot_depth=robot, min_blob_px=int((depth < 2).sum())
+    )
+    np.testing.assert_array_equal(np.isfinite(kept), depth < 2.0 if width > 1 else False)
