@@ -20,34 +20,45 @@ from perception.skeleton import N_JOINTS, Skeleton
 FloatArray = np.ndarray
 
 FAR_FACTOR = 1.5  # [-] a reading beyond this times the camera's maximum range is no reading
+FINGERPRINT_STEP = 97  # [px] the pixels of an image that tell it from an overwritten one
 
 
 @numba.njit(cache=True)
-def _depth_counts(
-    depth: FloatArray, bits: np.ndarray, previous: np.ndarray, far_m: float
-) -> tuple[int, int, int, int, bool]:  # pragma: no cover - compiled
-    """One pass: (readings, inf, <= 0, beyond far_m, bit-identical to `previous`), and the
-    image's bits copied into `previous` for the next frame."""
+def _depth_counts(depth: FloatArray, far_m: float) -> tuple[int, int, int, int]:  # pragma: no cover
+    """One pass: (readings, inf, <= 0, beyond far_m)."""
     h, w = depth.shape
     readings = infinite = not_positive = far = 0
-    differ = 0
     for v in range(h):
         for u in range(w):  # without branches, so that it vectorises (NaN counts nowhere)
-            b = bits[v, u]
-            differ |= b ^ previous[v, u]
-            previous[v, u] = b
             z = depth[v, u]
             inf = abs(z) == np.inf
             infinite += inf
             not_positive += (z <= 0.0) and not inf
             far += (z > far_m) and not inf
             readings += (z > 0.0) and (z <= far_m)
-    identical = differ == 0
-    return readings, infinite, not_positive, far, identical
+    return readings, infinite, not_positive, far
+
+
+@numba.njit(cache=True)
+def _identical(bits: np.ndarray, previous: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """Whether two images hold the same bits; a camera's noise tells them apart at once."""
+    h, w = bits.shape
+    for v in range(h):
+        for u in range(w):
+            if bits[v, u] != previous[v, u]:
+                return False
+    return True
 
 
 class DepthCheck:
-    """Checks each depth image against the camera; remembers the last one to see a stuck camera."""
+    """Checks each depth image against the camera; remembers the last one to see a stuck camera.
+
+    The last image is kept by reference, not copied: a source hands out a new array a frame. A
+    source that writes each frame into the array it handed out before is seen (the new image
+    shares the old one's memory): that frame is compared by a fingerprint of the last one (every
+    97th pixel: a camera's noise changes most of them), and from then on the last image is
+    copied.
+    """
 
     def __init__(
         self, intrinsics: Intrinsics, *, min_readings: float, accept_identical: bool
@@ -56,8 +67,9 @@ class DepthCheck:
         self.far_m = FAR_FACTOR * intrinsics.max_range_m
         self.min_readings = min_readings
         self.accept_identical = accept_identical
-        self._previous = np.zeros(self.shape, dtype=np.uint32)
-        self._has_previous = False
+        self._previous: np.ndarray | None = None  # the last image's bits (uint32)
+        self._fingerprint: np.ndarray | None = None  # every FINGERPRINT_STEP-th of them
+        self._copy = False  # the source reuses its buffers: keep a copy
 
     def problem(self, depth: object) -> str | None:
         if not isinstance(depth, np.ndarray):
@@ -67,11 +79,18 @@ class DepthCheck:
         if depth.dtype != np.float32:
             return f"an image of {depth.dtype}; depth is float32 metres (NaN: no reading)"
         image = np.ascontiguousarray(depth)
-        readings, infinite, not_positive, far, identical = _depth_counts(
-            image, image.view(np.uint32), self._previous, self.far_m
-        )
-        repeated = identical and self._has_previous
-        self._has_previous = True
+        readings, infinite, not_positive, far = _depth_counts(image, self.far_m)
+        bits, previous = image.view(np.uint32), self._previous
+        fingerprint = bits.reshape(-1)[::FINGERPRINT_STEP].copy()
+        repeated = False
+        if previous is not None:
+            if np.may_share_memory(bits, previous):  # the last image is this one, or overwritten
+                repeated = bool(np.array_equal(fingerprint, self._fingerprint))
+                self._copy = True
+            else:
+                repeated = _identical(bits, previous)
+        self._previous = bits.copy() if self._copy else bits
+        self._fingerprint = fingerprint
         if infinite:
             return f"{infinite} pixels are inf (no reading is NaN)"
         if not_positive:

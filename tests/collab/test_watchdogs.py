@@ -182,3 +182,26 @@ def test_an_error_of_a_stream_not_watched_is_a_fault_all_the_same() -> None:
     error = StreamError(sensor="depth", message="USB: device not accepting address")
     observe(dogs, 0.0, errors=(error,))
     assert dogs.faulty == ("depth",)
+
+
+def test_a_source_that_reuses_its_buffer_is_checked_as_well() -> None:
+    """A driver that writes every frame into the same array: new images pass, the same image
+    handed out again (a stuck camera) is refused, whether or not it was copied first."""
+    dogs = watchdogs()
+    buffer = image(0)
+    assert (
+        observe(dogs, 0.0, depth=DepthFrame(t=0.0, depth=buffer, camera=CAMERA)).depth is not None
+    )
+    for i, t in enumerate((0.034, 0.067, 0.1), start=1):
+        buffer[:] = image(i)  # the next frame, in place
+        assert (
+            observe(dogs, t, depth=DepthFrame(t=t, depth=buffer, camera=CAMERA)).depth is not None
+        )
+    assert dogs.faulty == ()
+    stuck = observe(dogs, 0.134, depth=DepthFrame(t=0.134, depth=buffer, camera=CAMERA))
+    assert stuck.depth is None and "the very image" in dogs.take()[0].cause
+    fresh = watchdogs()  # stuck from the first reuse on: the fingerprint sees it
+    same = image(5)
+    observe(fresh, 0.0, depth=DepthFrame(t=0.0, depth=same, camera=CAMERA))
+    assert observe(fresh, 0.034, depth=DepthFrame(t=0.034, depth=same, camera=CAMERA)).depth is None
+    assert "the very image" in fresh.take()[0].cause
