@@ -101,3 +101,38 @@ def test_no_overlap_no_force_and_the_gaps_are_right() -> None:
     assert np.all(forces == 0) and parts[0] == -1 and previous[0, 0] == 0
     assert cp[0] == pytest.approx(np.hypot(0.5, 0.2) - 0.04 - 0.05)
     assert reach_gap(hand, np.zeros(3), 0.3) == pytest.approx(np.hypot(0.5, 0.2) - 0.04 - 0.3)
+
+
+def test_skipping_far_pairs_changes_nothing() -> None:
+    """Against every pair computed, on random arms and bodies near and far: the least gap, the
+    control points' gaps, forces, points, parts and penetrations are exactly the same."""
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n, m, k = rng.integers(1, 10), rng.integers(1, 18), rng.integers(1, 9)
+        robot = np.array([random_capsule(rng) for _ in range(n)])
+        body = np.array([random_capsule(rng) for _ in range(m)])
+        body[:, :6] += np.tile(rng.uniform(-0.6, 0.6, 3), 2)  # the body shifted: near or far
+        points, radii = rng.uniform(-0.5, 0.5, (k, 3)), rng.uniform(0.02, 0.1, k)
+        previous = np.where(rng.random((n, m)) < 0.5, rng.uniform(0, 0.02, (n, m)), 0.0)
+        got = np.zeros((n, 3)), np.zeros((n, 3)), np.full(n, -1, np.int64), np.zeros(k)
+        mine = previous.copy()
+        least = body_contacts(robot, body, points, radii, 3000.0, 30.0, mine, 0.001, *got)
+
+        gaps = np.array(
+            [
+                [
+                    segment_segment_closest(r[:3], r[3:6], b[:3], b[3:6])[0] - r[6] - b[6]
+                    for b in body
+                ]
+                for r in robot
+            ]
+        )
+        assert least == gaps.min()
+        cp = [min(point_segment_distance(p, b[:3], b[3:6])[0] - b[6] - r for b in body)
+              for p, r in zip(points, radii, strict=True)]  # fmt: skip
+        np.testing.assert_array_equal(got[3], cp)
+        expected = np.where(gaps < 0, -gaps, 0.0)
+        np.testing.assert_array_equal(mine, expected)  # every pair's penetration, skipped or not
+        touching = (gaps < 0).any(axis=1)
+        np.testing.assert_array_equal(got[0][~touching], 0.0)
+        assert np.all(got[2][~touching] == -1)
