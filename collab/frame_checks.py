@@ -85,7 +85,8 @@ class DepthCheck:
         repeated = False
         if previous is not None:
             if np.may_share_memory(bits, previous):  # the last image is this one, or overwritten
-                repeated = bool(np.array_equal(fingerprint, self._fingerprint))
+                last = self._fingerprint
+                repeated = last is not None and bool(np.array_equal(fingerprint, last))
                 self._copy = True
             else:
                 repeated = _identical(bits, previous)

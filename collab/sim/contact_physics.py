@@ -126,7 +126,7 @@ def _ball_gap(
 ) -> float:  # pragma: no cover - compiled
     """[m] a lower bound of the gap between a ball (x, y, z, radius) and capsule j's."""
     dx, dy, dz = x - balls[j, 0], y - balls[j, 1], z - balls[j, 2]
-    return np.sqrt(dx * dx + dy * dy + dz * dz) - radius - balls[j, 3]
+    return float(np.sqrt(dx * dx + dy * dy + dz * dz) - radius - balls[j, 3])
 
 
 @numba.njit(cache=True)
