@@ -106,13 +106,30 @@ class PivotFilter:
 
     def update(self, t: float, V_R: FloatArray) -> FloatArray:
         """(n, 3) pivoted repulsive vectors for the repulsive vectors V_R at time t [s]."""
-        V_R = np.asarray(V_R, dtype=float)
+        V_R = np.ascontiguousarray(V_R, dtype=float)
+        dt, blend = 0.0, -1.0  # no rate update for the first frame or one out of order
         if self._t is not None and t > self._t:
             dt = t - self._t
-            raw = (V_R - self._last) / dt
             blend = 1.0 - math.exp(-dt / self.smoothing_s)
-            self._rate = self._rate + blend * (raw - self._rate)
-        lost = ~np.any(V_R != 0.0, axis=1) | ~np.any(self._last != 0.0, axis=1)
-        self._rate[lost] = 0.0
-        self._last, self._t = V_R.copy(), t
+        _filter_rate(V_R, self._last, self._rate, dt, blend)
+        self._t = t
         return np.asarray(pivot_all(V_R, self._rate, self.dV_R_max, self.c))
+
+
+@numba.njit(cache=True)
+def _filter_rate(
+    V_R: FloatArray, last: FloatArray, rate: FloatArray, dt: float, blend: float
+) -> None:  # pragma: no cover - compiled
+    """In place: rate <- rate + blend ((V_R - last) / dt - rate) (when blend >= 0), zero for a
+    point without an obstacle now or at the last frame; last <- V_R."""
+    for i in range(V_R.shape[0]):
+        if blend >= 0.0:
+            for j in range(3):
+                raw = (V_R[i, j] - last[i, j]) / dt
+                rate[i, j] = rate[i, j] + blend * (raw - rate[i, j])
+        now = V_R[i, 0] != 0.0 or V_R[i, 1] != 0.0 or V_R[i, 2] != 0.0
+        before = last[i, 0] != 0.0 or last[i, 1] != 0.0 or last[i, 2] != 0.0
+        if not (now and before):
+            rate[i, 0] = rate[i, 1] = rate[i, 2] = 0.0
+        for j in range(3):
+            last[i, j] = V_R[i, j]
