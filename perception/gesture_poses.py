@@ -7,11 +7,14 @@ go back down below the shoulders before it can fire again) and not within `refra
 last event.
 
 `start` fires when the lift ends: at the top, once the hands have been still there for
-`still_s`, or, for people who lift and lower in one swing, at the moment the arms come down
-after stopping at the top. Arms that pump up and down above the head, or beat in and out at head
-height (MSRC-12's "beat both"), are not a start: the hands rise again after the top, or leave the
-pose sideways rather than downwards; nor are straight arms flicked up with the hands together
-(the recoil of aiming, MSRC-12's "shoot").
+`still_s` (slower than `still_speed_1_s` and than `still_fraction` of the lift's peak speed, so
+a slow lift still creeping upwards has not ended), or, for people who lift and lower in one
+swing, at the moment the arms come down past the head after stopping at the top. Arms that pump
+up and down above the head, or beat in and out at head height (MSRC-12's "beat both"), are not a
+start: the hands rise again after the top, or leave the pose sideways rather than downwards, or
+were wound up first (held above the shoulders bent, with the hands together, before the arms
+opened); nor are straight arms flicked up with the hands together (the recoil of aiming,
+MSRC-12's "shoot").
 
 `stop` fires once the hands have been on the head for `hold_s`. Its pose asks for bent arms and
 both elbows raised: hands on the head put the elbows out to the sides, above the shoulders, while
@@ -19,6 +22,8 @@ hands held round the eyes ("goggles") keep them at shoulder height. Elbows at sh
 still make a stop when both hands are on or behind the head rather than in front of the face.
 It takes the evidence from both arms: one hand may read low when the tracker folds that forearm
 down behind the head, as long as its elbow stays raised and the other hand is on the head.
+Hands held in front of the eyes and no higher than the head's centre do not fire even with the
+elbows raised (goggles); the event waits until they are on the head.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ from perception.gesture_features import ArmFeatures, BodyFeatures
 from perception.gesture_hold import Detection, margin_confidence
 
 FloatArray = np.ndarray
+_MAX_STEP_S = 0.1  # [s] a longer step between seen frames (a dropout) counts as this long
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -44,9 +50,12 @@ class StartConfig:
     hysteresis: float = 0.1  # [-] body sizes (extension: arm lengths)
     lifted_from: float = 0.0  # [-] body sizes: a lift starts with the hands below the shoulders
     lifted_within_s: float = 1.0  # [s] both hands were that low this recently
-    lift_extension: float = 0.6  # [-] mean extension of both arms from the shoulders up
+    bent_extension: float = 0.8  # [-] an arm less straight than this is bent ...
+    bent_together: float = 2.0  # [-] body sizes: ... with the hands closer than this ...
+    max_bent_s: float = 0.2  # [s] ... above the shoulders this long: a wind-up, not a lift
     apex_speed_1_s: float = 1.5  # [1/s] the hands slow below this at the top of a lift
-    still_speed_1_s: float = 2.0  # [1/s] body sizes per second, both hands
+    still_speed_1_s: float = 2.0  # [1/s] body sizes per second, both hands slower: still ...
+    still_fraction: float = 0.5  # [-] ... and slower than this fraction of the lift's peak
     still_s: float = 0.2  # [s] held still this long at the top: fire
     pump: float = 0.1  # [-] body sizes: the hands rising again this much after the top: a beat
     lower_within_s: float = 1.0  # [s] arms lowered this soon after the top: a lift and lower
@@ -60,10 +69,11 @@ class StartConfig:
             self.lifted_within_s,
             self.apex_speed_1_s,
             self.still_speed_1_s,
+            self.still_fraction,
             self.pump,
             self.lower_within_s,
         )
-        _check_non_negative(self.still_s, self.refractory_s, self.max_gap_s)
+        _check_non_negative(self.max_bent_s, self.still_s, self.refractory_s, self.max_gap_s)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -77,6 +87,8 @@ class StopConfig:
     low_elbows: float = 0.0  # [-] body sizes: elbows this high ...
     low_elbows_ahead: float = 0.25  # [-] body sizes: ... with both hands no further ahead
     max_extension: float = 0.9  # [-] both arms bent (a straight arm does not reach the head)
+    eyes_ahead: float = 0.2  # [-] body sizes: both hands further ahead of the head ...
+    eyes_up: float = 0.1  # [-] body sizes: ... and neither higher above it: at the eyes
     hysteresis: float = 0.1  # [-] body sizes (extension: arm lengths)
     lifted_from: float = 0.0  # [-] body sizes: the hands come up from below the shoulders
     lifted_within_s: float = 1.0  # [s] both hands were that low this recently
@@ -119,38 +131,49 @@ def _fastest(left: ArmFeatures, right: ArmFeatures) -> float:
 
 class _Lift:
     """The last lift of the hands: when they were last low (`low` body sizes or more below the
-    shoulders), how straight the arms were since then. A raised pose counts only if it was
-    lifted into."""
+    shoulders), and for how long since then the hands have been held up with an arm bent and
+    the hands together (the wind-up of a beat, not a lift of outstretched arms). A raised pose
+    counts only if it was lifted into."""
 
-    def __init__(self, low: float) -> None:
+    def __init__(self, low: float, bent: float = 0.0, together: float = 0.0) -> None:
         self.low = low  # [-] body sizes, hand height above the shoulder
+        self.bent = bent  # [-] an arm less straight than this is bent
+        self.together = together  # [-] body sizes: hands closer than this are together
         self.reset()
 
     def reset(self) -> None:
         self.low_t = [-math.inf, -math.inf]  # [s] left, right
-        self.extension_sum = 0.0  # [-] over the frames since both hands were low
-        self.frames = 0
+        self.bent_s = 0.0  # [s] held up bent and together since both hands were low
+        self.peak_speed = 0.0  # [1/s] the faster hand's, since either hand was low
+        self.last_t = -math.inf  # [s]
         self.both_low = False  # both hands low at the last update
 
-    def update(self, t: float, left: ArmFeatures, right: ArmFeatures, top: float) -> float:
+    def update(
+        self, t: float, left: ArmFeatures, right: ArmFeatures, top: float, size: float
+    ) -> float:
         """The time since both hands were last low [s]; `top` is the height above the head
-        [body sizes] where the lift ends and the pose begins."""
+        [body sizes] where the lift ends and the pose begins; `size` the body size [m]."""
         lows = [arm.above_shoulder <= self.low for arm in (left, right)]
         for i, low in enumerate(lows):
             if low:
                 self.low_t[i] = t
         self.both_low = all(lows)
+        dt = min(max(t - self.last_t, 0.0), _MAX_STEP_S)
+        self.last_t = t
+        fastest = _fastest(left, right)
+        known = 0.0 if math.isinf(fastest) else fastest  # [1/s]
         if any(lows):
-            self.extension_sum, self.frames = 0.0, 0
-        elif min(left.up, right.up) < top:
-            self.extension_sum += min(left.extension, right.extension)
-            self.frames += 1
+            self.bent_s, self.peak_speed = 0.0, known
+            return t - min(self.low_t)
+        self.peak_speed = max(self.peak_speed, known)
+        if min(left.up, right.up) < top and self._bent_together(left, right, size):
+            self.bent_s += dt
         return t - min(self.low_t)
 
-    @property
-    def mean_extension(self) -> float:
-        """The mean extension of the less straight arm from the shoulders up to the pose."""
-        return self.extension_sum / self.frames if self.frames else 1.0
+    def _bent_together(self, left: ArmFeatures, right: ArmFeatures, size: float) -> bool:
+        if min(left.extension, right.extension) >= self.bent:
+            return False
+        return _distance(left.hand, right.hand) / size < self.together
 
 
 class _Entry:
@@ -184,7 +207,8 @@ class StartDetector:
         self.reset()
 
     def reset(self) -> None:
-        self.lift = _Lift(self.config.lifted_from)
+        cfg = self.config
+        self.lift = _Lift(cfg.lifted_from, cfg.bent_extension, cfg.bent_together)
         self.entry = _Entry()
         self._new_entry()
 
@@ -206,7 +230,7 @@ class StartDetector:
         t = body.t
         entry.last_known_t = t
         left, right = arms
-        since_low = self.lift.update(t, left, right, cfg.hands_above_head)
+        since_low = self.lift.update(t, left, right, cfg.hands_above_head, body.size)
         if self.lift.both_low:
             entry.armed = True
         slack = cfg.hysteresis if entry.in_pose else 0.0
@@ -216,16 +240,20 @@ class StartDetector:
         raised = up >= 0.0 and straight >= 0.0 and apart >= 0.0
         if not entry.in_pose:
             lifted = since_low <= cfg.lifted_within_s
-            lifted = lifted and self.lift.mean_extension >= cfg.lift_extension
+            lifted = lifted and self.lift.bent_s <= cfg.max_bent_s
             if not (raised and lifted):
                 return None
             entry.in_pose, entry.entered_t = True, t
             self._new_entry()
         elif not raised:
             entry.in_pose = False
-            # Lowered after stopping at the top (a lift and lower in one swing): both hands
-            # going down more than sideways. Beating arms leave the pose sideways.
-            lowered = all(-arm.rise >= cfg.lowering * arm.speed for arm in (left, right))
+            # Lowered after stopping at the top (a lift and lower in one swing): the hands
+            # left the pose below the head, both going down more than sideways. Beating arms
+            # leave the pose sideways; arms bent or hands brought together over the head are
+            # not lowered.
+            lowered = up < 0.0 and all(
+                -arm.rise >= cfg.lowering * arm.speed for arm in (left, right)
+            )
             recent = t - self.apex_t <= cfg.lower_within_s
             if lowered and recent and not self.beat and entry.fire(t, cfg.refractory_s):
                 return self._detection(t)
@@ -242,7 +270,7 @@ class StartDetector:
             self.beat = True
         else:
             self.trough = min(self.trough, height)
-        if fastest <= cfg.still_speed_1_s:
+        if fastest <= min(cfg.still_speed_1_s, cfg.still_fraction * self.lift.peak_speed):
             if math.isnan(self.still_t):
                 self.still_t = t
         else:
@@ -286,7 +314,7 @@ class StopDetector:
         t = body.t
         entry.last_known_t = t
         left, right = arms
-        since_low = self.lift.update(t, left, right, cfg.hands_above_head)
+        since_low = self.lift.update(t, left, right, cfg.hands_above_head, body.size)
         if self.lift.both_low:
             entry.armed = True
         slack = cfg.hysteresis if entry.in_pose else 0.0
@@ -313,7 +341,17 @@ class StopDetector:
         elif not in_pose:
             entry.in_pose = False
             return None
-        if t - entry.entered_t < cfg.hold_s or not entry.fire(t, cfg.refractory_s):
+        if t - entry.entered_t < cfg.hold_s or _at_the_eyes(left, right, cfg):
+            return None
+        if not entry.fire(t, cfg.refractory_s):
             return None
         h = cfg.hysteresis
         return Detection(t, margin_confidence(elbows / h, hands / h, bent / h), {})
+
+
+def _at_the_eyes(left: ArmFeatures, right: ArmFeatures, cfg: StopConfig) -> bool:
+    """Both hands in front of the face and neither above the head's centre: held round the eyes
+    (goggles), not on the head. It holds back the event, not the pose's entry: hands on their
+    way to the head pass the face, and the hold counts from entering the pose."""
+    in_front = min(left.ahead_of_head, right.ahead_of_head) > cfg.eyes_ahead
+    return in_front and max(left.up, right.up) < cfg.eyes_up
