@@ -252,6 +252,8 @@ def test_a_start_lifted_and_lowered_in_one_swing_fires_as_the_arms_come_down() -
     ("section", "change", "message"),
     [
         ("start", {"hysteresis": 0.0}, "must be > 0"),
+        ("start", {"still_fraction": 0.0}, "must be > 0"),
+        ("start", {"max_bent_s": -0.1}, "must be >= 0"),
         ("stop", {"max_hand_to_head": -1.0}, "must be > 0"),
         ("stop", {"hold_s": -0.1}, "must be >= 0"),
         ("point", {"min_depression_deg": 80.0}, "min_depression_deg < max_depression_deg"),
