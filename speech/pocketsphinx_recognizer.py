@@ -4,7 +4,9 @@ Each utterance of the endpointer is decoded while it is spoken, with a grammar w
 are the vocabulary's phrases and the garbage words (speech.garbage); an utterance whose best path
 is a garbage word is rejected. Before decoding, low-level noise (`dither_rms`) is added:
 synthetic or digitally silent audio has stretches of exact zeros, which the model never heard
-in training. The confidence is the share of the N-best list that agrees with the best path's intent.
+in training. The cepstral mean starts from that of real speech (`SPEECH_CMN`), not from the
+decoder's own, so that a session's first commands are heard as well as the later ones. The
+confidence is the share of the N-best list that agrees with the best path's intent.
 """
 
 from __future__ import annotations
@@ -25,6 +27,12 @@ from speech.vocabulary import Vocabulary
 
 _SEARCH = "commands"
 _NO_PROB = -536_870_912  # pocketsphinx's log(0)
+#: The cepstral mean that decoding starts from with the wheel's model: that of real speech (the
+#: 14 recordings of Debian's pocketsphinx-testdata, each decoded until the live mean settled,
+#: averaged), not the decoder's 40,3,-1,0,... Live CMN carries the mean over from one utterance to
+#: the next, so this is what the first utterances of a session are heard with: decoding every dev
+#: utterance as a first one gave recall 0.75 from this mean, 0.59 from the decoder's.
+SPEECH_CMN = (55.3, -3.4, -0.2, 6.6, -6.6, 1.2, -4.9, -4.2, -3.2, 0.0, -0.8, -1.2, 0.7)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -131,6 +139,8 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         grammar = jsgf_grammar(list(vocabulary.phrases), self.garbage, c.garbage_prior)
         self._decoder.add_jsgf_string(_SEARCH, grammar)
         self._decoder.activate_search(_SEARCH)
+        if c.model_dir is None:  # another model has a cepstral mean of its own
+            self._decoder.set_cmn(",".join(f"{x:g}" for x in SPEECH_CMN))
         self._rng = np.random.default_rng(c.seed)
 
     def begin(self) -> None:

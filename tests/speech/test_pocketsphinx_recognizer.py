@@ -74,6 +74,24 @@ def test_out_of_vocabulary_words_are_rejected(
     assert event.rejected and event.confidence == 0.0
 
 
+def test_a_fresh_recognizer_hears_its_first_command() -> None:
+    """The first utterance of a session is heard from the cepstral mean of real speech.
+
+    Live CMN carries the mean from one utterance to the next, so a fresh recognizer hears its
+    first command with the mean it starts from: from the decoder's own (40,3,-1,0,...), 7 of
+    these 30 first utterances (voices of the held-out split) were heard.
+    """
+    vocabulary = load_vocabulary()
+    words = ["stop", "left", "right", "yes", "no", "down", "up", "resume", "follow", "release"]
+    voices = ["espeak-en-us-m3-s145-p40", "flite-slt", "festival-kal_diphone"]
+    heard = 0
+    for word in words:
+        for voice in voices:
+            events = hear(PocketsphinxRecognizer(vocabulary), stream(f"{word}/{voice}.wav"))
+            heard += [e.intent for e in events] == [word]
+    assert heard >= 12
+
+
 def test_two_commands_in_one_stream_are_two_events(recognizer: PocketsphinxRecognizer) -> None:
     events = hear(recognizer, stream("stop/flite-slt.wav", "follow_me/flite-rms.wav"))
     assert [e.intent for e in events] == ["stop", "follow"]
