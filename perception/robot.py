@@ -368,8 +368,9 @@ class RobotModel:
     def tool_pose(self, q: FloatArray) -> FloatArray:
         """The tool frame's pose in W as a 4x4 homogeneous matrix."""
         self._check_q(q)
-        pin.framesForwardKinematics(self._model, self._data, q)
-        return np.array(self._data.oMf[self._tool_id].homogeneous)
+        pin.forwardKinematics(self._model, self._data, q)  # the joints, then this frame alone
+        placement = pin.updateFramePlacement(self._model, self._data, self._tool_id)
+        return np.array(placement.homogeneous)
 
     def tool_jacobian(self, q: FloatArray) -> FloatArray:
         """6 x nq Jacobian of the tool frame: rows (v_x, v_y, v_z, w_x, w_y, w_z) in W."""
