@@ -94,6 +94,36 @@ def restriction_bounds_reference(
 
 
 @numba.njit(cache=True)
+def restriction_inputs(
+    points: FloatArray,  # (n, 3) [m] control points in W
+    nearest: FloatArray,  # (n, 3) [m] their nearest obstacle points (NaN: none)
+    distance: FloatArray,  # (n,) [m]
+    count: np.ndarray,  # (n,) obstacle points within rho
+    repulsive: FloatArray,  # (n, 3) [m/s]
+    others: np.ndarray,  # (n,) bool: not the tool's point
+    v_max: float,  # [m/s]
+) -> tuple[FloatArray, FloatArray]:  # pragma: no cover - compiled
+    """(directions, f) for `restriction_bounds`: per point other than the tool's with an
+    obstacle near, the unit vector to the nearest obstacle point and |V_R| / V_max in [0, 1];
+    zeros elsewhere."""
+    n = points.shape[0]
+    directions = np.zeros((n, 3))
+    f = np.zeros(n)
+    for k in range(n):
+        ox = nearest[k, 0] - points[k, 0]
+        oy = nearest[k, 1] - points[k, 1]
+        oz = nearest[k, 2] - points[k, 2]
+        norm = math.sqrt(ox * ox + oy * oy + oz * oz)
+        if not (others[k] and math.isfinite(distance[k]) and count[k] > 0 and norm > 1e-9):
+            continue
+        if v_max > 0:
+            rx, ry, rz = repulsive[k, 0], repulsive[k, 1], repulsive[k, 2]
+            f[k] = min(max(math.sqrt(rx * rx + ry * ry + rz * rz) / v_max, 0.0), 1.0)
+        directions[k, 0], directions[k, 1], directions[k, 2] = ox / norm, oy / norm, oz / norm
+    return directions, f
+
+
+@numba.njit(cache=True)
 def restriction_bounds(
     jacobians: FloatArray, directions: FloatArray, f: FloatArray, dq_max: FloatArray, damping: float
 ) -> tuple[FloatArray, FloatArray]:  # pragma: no cover - compiled
@@ -177,6 +207,7 @@ class SafetyFilter:
         n = len(robot.control_points)
         self.tool_index = n - 1  # the last control point is at the tool
         self._others = np.arange(n) != self.tool_index
+        self._dq_max = np.array(robot.dq_max, dtype=float)
         # What the last update did, for logging.
         self.last_target_velocity = np.zeros(robot.nq)  # [rad/s]
         self.last_task_twist = np.zeros(6)  # [m/s, rad/s]
@@ -204,8 +235,12 @@ class SafetyFilter:
             0.5,
         )
         restriction_bounds(
-            np.zeros((1, 3, robot.nq)), np.zeros((1, 3)), np.zeros(1), np.array(robot.dq_max), 0.01
+            np.zeros((1, 3, robot.nq)), np.zeros((1, 3)), np.zeros(1), self._dq_max, 0.01
         )
+        restriction_inputs(
+            np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.int64),
+            np.zeros((n, 3)), self._others, 1.0,
+        )  # fmt: skip
 
     @property
     def reference(self) -> JointReference:
@@ -277,29 +312,21 @@ class SafetyFilter:
 
     def _approaches(self, q: FloatArray, dq: FloatArray, depth: DepthPercept) -> bool:
         """Whether dq moves a control point within guard_m of its nearest obstacle towards it."""
-        near = np.isfinite(depth.distance) & (depth.distance < self.config.guard_m)
+        near = depth.distance < self.config.guard_m  # inf and NaN are not
         if not near.any():
             return False
+        near &= np.isfinite(depth.distance)
         points = self.robot.control_point_positions(q)
         towards = depth.nearest[near] - points[near]
         velocity = np.einsum("nij,j->ni", self.robot.control_point_jacobians(q)[near], dq)
         return bool((np.einsum("ni,ni->n", velocity, towards) > 1e-9).any())
 
     def _restrictions(self, q: FloatArray, depth: DepthPercept) -> tuple[FloatArray, FloatArray]:
-        points = self.robot.control_point_positions(q)
-        offsets = depth.nearest - points
-        norms = np.linalg.norm(offsets, axis=1)
-        near = self._others & np.isfinite(depth.distance) & (depth.count > 0) & (norms > 1e-9)
-        f = np.zeros(len(points))
-        if depth.space.v_max_m_s > 0:
-            f[near] = np.linalg.norm(depth.repulsive[near], axis=1) / depth.space.v_max_m_s
-        directions = np.zeros_like(offsets)
-        directions[near] = offsets[near] / norms[near, None]
+        directions, f = restriction_inputs(
+            self.robot.control_point_positions(q), depth.nearest, depth.distance, depth.count,
+            depth.repulsive, self._others, depth.space.v_max_m_s,
+        )  # fmt: skip
         lower, upper = restriction_bounds(
-            self.robot.control_point_jacobians(q),
-            directions,
-            np.clip(f, 0.0, 1.0),
-            np.array(self.robot.dq_max),
-            0.01,
+            self.robot.control_point_jacobians(q), directions, f, self._dq_max, 0.01
         )
         return np.asarray(lower), np.asarray(upper)

@@ -12,6 +12,7 @@ from behaviours.avoidance import (
     SafetyFilter,
     restriction_bounds,
     restriction_bounds_reference,
+    restriction_inputs,
     speed_scale,
 )
 from behaviours.command import TaskCommand
@@ -197,3 +198,35 @@ def test_an_old_percept_is_not_used(robot: RobotModel) -> None:
 def test_an_unknown_method_is_refused() -> None:
     with pytest.raises(ValueError, match="valid: depth_space, none, speed_scaling"):
         AvoidanceConfig(method="magic")
+
+
+def test_the_restrictions_take_each_near_point_s_direction_and_strength() -> None:
+    """The compiled inputs of `restriction_bounds` against the obvious array arithmetic, on
+    random percepts with points without obstacles, the tool's point and repulsions past V_max."""
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(1, 10))
+        points = rng.normal(size=(n, 3))
+        nearest = points + rng.normal(0.0, 0.3, (n, 3))
+        distance = rng.uniform(0.0, 0.5, n)
+        count = rng.integers(0, 3, n)
+        none = rng.random(n) < 0.3
+        nearest[none], distance[none], count[none] = np.nan, np.inf, 0
+        repulsive = rng.normal(0.0, 0.4, (n, 3))
+        others = np.arange(n) != n - 1
+        v_max = float(rng.choice([0.0, 0.5]))
+
+        directions, f = restriction_inputs(
+            points, nearest, distance, count, repulsive, others, v_max
+        )
+
+        offsets = nearest - points
+        norms = np.linalg.norm(offsets, axis=1)
+        near = others & np.isfinite(distance) & (count > 0) & (norms > 1e-9)
+        expected_f = np.zeros(n)
+        if v_max > 0:
+            expected_f[near] = np.linalg.norm(repulsive[near], axis=1) / v_max
+        expected = np.zeros((n, 3))
+        expected[near] = offsets[near] / norms[near, None]
+        np.testing.assert_array_equal(directions, expected)
+        np.testing.assert_array_equal(f, np.clip(expected_f, 0.0, 1.0))
