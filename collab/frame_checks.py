@@ -68,6 +68,10 @@ class DepthCheck:
         self.min_readings = min_readings
         self.accept_identical = accept_identical
         self._previous: np.ndarray | None = None  # the last image's bits (uint32)
+        # Load the compiled kernels now, so the first frame's tick is not the slow one.
+        pixel = np.zeros((1, 1), dtype=np.float32)
+        _depth_counts(pixel, self.far_m)
+        _identical(pixel.view(np.uint32), pixel.view(np.uint32))
         self._fingerprint: np.ndarray | None = None  # every FINGERPRINT_STEP-th of them
         self._copy = False  # the source reuses its buffers: keep a copy
 
@@ -133,6 +137,16 @@ def _finite(q: FloatArray, dq: FloatArray, tau: FloatArray) -> bool:  # pragma: 
         if not (np.isfinite(q[i]) and np.isfinite(dq[i]) and np.isfinite(tau[i])):
             return False
     return True
+
+
+def load_joint_state_check(nq: int) -> None:
+    """Load `joint_state_problem`'s compiled kernel for the joint states an arm hands out
+    (read-only q and dq; tau read-only, or not yet, before the first step), so that the first
+    control cycle is not the slow one."""
+    fixed = np.zeros(nq)
+    fixed.setflags(write=False)
+    for tau in (np.zeros(nq), fixed):
+        _finite(fixed, fixed, tau)
 
 
 def joint_state_problem(joints: JointState, nq: int) -> str | None:

@@ -17,7 +17,12 @@ from perception.background import BackgroundModel
 from perception.camera import Camera, DepthFrame
 from perception.contact import ContactEstimator, ContactLocation, ContactPercept
 from perception.contact_from_depth import DepthContactLocator
-from perception.depth_perception import DepthPercept, DepthPerception, DepthPerceptionConfig
+from perception.depth_perception import (
+    DepthPercept,
+    DepthPerception,
+    DepthPerceptionConfig,
+    load_kernels,
+)
 from perception.depth_space import DepthSpaceParams
 from perception.gestures import GestureEvent, GestureRecognizer
 from perception.person import PersonPercept, person_of
@@ -67,6 +72,8 @@ class PerceptionStack:
     ) -> None:
         self.robot = robot
         self.camera = camera
+        if camera is not None:
+            load_kernels()  # the depth pipeline's, before the first frame's tick
         self.recognizer = recognizer
         self.person: PersonPercept | None = None  # the latest tracked person
         self.gestures: list[GestureEvent] = []  # the gestures recognised at this tick

@@ -19,7 +19,12 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from collab.config import WatchdogConfig
-from collab.frame_checks import DepthCheck, joint_state_problem, skeleton_problem
+from collab.frame_checks import (
+    DepthCheck,
+    joint_state_problem,
+    load_joint_state_check,
+    skeleton_problem,
+)
 from collab.sources import Observation
 from perception.camera import DepthFrame, Intrinsics
 from perception.robot import JointState
@@ -105,6 +110,7 @@ class Watchdogs:
     ) -> None:
         self.config = config
         self.nq = nq
+        load_joint_state_check(nq)
         self.watches: dict[str, InputWatch] = {
             "robot": InputWatch("robot"),
             "clock": InputWatch("clock"),

@@ -64,6 +64,21 @@ class DepthPercept:
         return result.distance
 
 
+def load_kernels() -> None:
+    """Load the compiled kernels a depth frame runs through, on a one-row image with one
+    obstacle pixel, so that the first frame's tick is not the slow one."""
+    finder = ObstacleFinder(width=8, height=1, min_blob_px=1)
+    depth = np.full((1, 8), 1.0, dtype=np.float32)
+    threshold = np.full((1, 8), 2.0)
+    rows = finder.find(depth, threshold=threshold, background_threshold=threshold)
+    point, radius = np.array([[0.0, 0.0, 1.0]]), np.array([0.1])
+    distances_fast(
+        rows, (8, 1), point, radius, fx=1.0, fy=1.0, cx=0.0, cy=0.0, params=DepthSpaceParams()
+    )
+    rows.without_spheres(point, radius, fx=1.0, fy=1.0, cx=0.0, cy=0.0)
+    PivotFilter(1).update(0.0, np.zeros((1, 3)))
+
+
 class DepthPerception:
     def __init__(
         self,

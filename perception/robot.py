@@ -160,6 +160,12 @@ class RobotModel:
         self.joint_names: tuple[str, ...] = tuple(self._model.names[1:])
         self._parse_body(body_data)
         self._data = self._model.createData()
+        # Load the compiled kernels now, so the first control cycle is not the slow one: for a
+        # joint vector of its own and a read-only one (what an arm's state hands out).
+        q0 = np.zeros(self.nq)
+        for q in (q0, _readonly(q0)):
+            self.control_point_positions(q)
+            self.capsules_world(q)
 
     @classmethod
     def load(cls, body: Path | str) -> RobotModel:

@@ -95,6 +95,15 @@ class SimulatedCell:
         self._t = 0.0  # [s] of the last observation: the step `command` makes starts there
         self._steps = 0
         self._body_every = max(1, round(self.body_period_s / self.period_s))
+        # Load the contact physics' compiled kernels now (against nobody: no output changes),
+        # so that the first tick is not the slow one.
+        nobody = np.zeros((0, 7))
+        reach_gap(nobody, REACH_CENTRE, REACH_M)
+        body_contacts(
+            np.zeros((n, 7)), nobody, np.zeros((k, 3)), self._cp_radius, 1.0, 0.0,
+            self._previous, self.period_s, self._forces, self._points, self._parts,
+            self._cp_distance,
+        )  # fmt: skip
 
     # --- the person, sampled at the body rate and interpolated --------------------------------
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from perception.camera import Camera, DepthFrame
 from perception.geometry import Primitives
-from perception.render import render_depth, render_depth_into
+from perception.render import render_capsules_into, render_depth, render_depth_into
 
 FloatArray = np.ndarray
 IntArray = np.ndarray
@@ -211,6 +211,16 @@ class SimulatedDepthCamera:
                   self._background_readings[i])  # fmt: skip
         self._background_lowest = lowest_to_the_right(ideal, k.fx, baseline_m)
         self._variant_order: list[int] = []  # the variants this round has still to use
+        # Load the compiled kernels of a capture now, so the first frame's tick is not the slow
+        # one: no capsule drawn, nothing sensed (the noise table read, not drawn from).
+        render_capsules_into(self.ideal, self.labels, camera, np.zeros((0, 7)), 0)
+        if noise:
+            sense_over_background(
+                self.ideal, self.background[0], self._background_readings[0],
+                self._background_lowest, self._table[: self._size].reshape(k.height, k.width),
+                k.fx, baseline_m, k.min_range_m, k.max_range_m,
+                np.empty((k.height, k.width), dtype=np.float32), (0, 0, 0, 0),
+            )  # fmt: skip
 
     def _noise(self) -> FloatArray:
         k = self.camera.intrinsics
