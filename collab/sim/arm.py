@@ -4,32 +4,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
+from perception.friction import FrictionModel
 from perception.robot import RobotModel
 
 FloatArray = np.ndarray
 
 
-@dataclass(frozen=True, kw_only=True)
-class Friction:
-    """Joint friction of the true arm: tau_f = -(F_v dq + F_c tanh(dq / smoothing))."""
-
-    viscous_nm_s_rad: tuple[float, ...]  # [Nm s/rad] per joint
-    coulomb_nm: tuple[float, ...]  # [Nm] per joint
-    smoothing_rad_s: float = 0.02  # [rad/s] tanh width that smooths Coulomb's sign change
-
-    @cached_property
-    def _coefficients(self) -> tuple[FloatArray, FloatArray]:
-        return np.asarray(self.viscous_nm_s_rad), np.asarray(self.coulomb_nm)
-
-    def torque(self, dq: FloatArray) -> FloatArray:
-        viscous_nm_s_rad, coulomb_nm = self._coefficients
-        viscous = viscous_nm_s_rad * dq
-        coulomb = coulomb_nm * np.tanh(dq / self.smoothing_rad_s)
-        return np.asarray(-(viscous + coulomb))
+#: Joint friction of the true arm, tau_f = -(F_v dq + F_c tanh(dq / smoothing)): the form the
+#: contact estimator identifies, with the simulator's own coefficients.
+Friction = FrictionModel
 
 
 @dataclass(frozen=True, kw_only=True)

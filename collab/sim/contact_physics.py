@@ -103,9 +103,11 @@ def body_contacts(
 
 
 @numba.njit(cache=True)
-def _bounding_ball(capsules: FloatArray, i: int) -> tuple[float, float, float, float]:
+def _bounding_ball(
+    capsules: FloatArray, i: int
+) -> tuple[float, float, float, float]:  # pragma: no cover - compiled
     """(centre, radius) [m] of a ball holding capsule i, a little larger than needed: rounding
-    never makes a skipped pair's bound exceed its true gap."""  # pragma: no cover - compiled
+    never makes a skipped pair's bound exceed its true gap."""
     ax, ay, az = capsules[i, 0], capsules[i, 1], capsules[i, 2]
     bx, by, bz = capsules[i, 3], capsules[i, 4], capsules[i, 5]
     half = 0.5 * np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
