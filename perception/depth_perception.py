@@ -69,8 +69,9 @@ def load_kernels() -> None:
     obstacle pixel, so that the first frame's tick is not the slow one."""
     finder = ObstacleFinder(width=8, height=1, min_blob_px=1)
     depth = np.full((1, 8), 1.0, dtype=np.float32)
-    threshold = np.full((1, 8), 2.0)
-    rows = finder.find(depth, threshold=threshold, background_threshold=threshold)
+    background = np.full((1, 8), 2.0, dtype=np.float32)
+    robot = np.full((1, 8), np.inf)
+    rows = finder.find(depth, background_threshold=background, robot_depth=robot)
     point, radius = np.array([[0.0, 0.0, 1.0]]), np.array([0.1])
     distances_fast(
         rows, (8, 1), point, radius, fx=1.0, fy=1.0, cx=0.0, cy=0.0, params=DepthSpaceParams()
@@ -106,9 +107,6 @@ class DepthPerception:
         )
         self.radii = np.array(robot.control_point_radius)
         k = camera.intrinsics
-        self._background = background.threshold.astype(np.float64)
-        self._threshold = self._background.copy()
-        self._window = (0, 0, 0, 0)
         self.finder = ObstacleFinder(
             width=k.width, height=k.height, min_blob_px=self.config.min_blob_px,
             no_reading=self.config.no_reading, near_range_m=k.min_range_m,
@@ -116,13 +114,12 @@ class DepthPerception:
 
     def obstacles(self, frame: DepthFrame, q: FloatArray) -> ObstacleRows:
         """The frame's obstacle pixels for the robot at joint state q."""
-        # The threshold a reading must beat: the background's, lowered to the robot's grown surface
-        # where the robot is; only the window the robot covered last frame is restored.
-        u0, u1, v0, v1 = self._window
-        self._threshold[v0:v1, u0:u1] = self._background[v0:v1, u0:u1]
-        self._window = self.self_filter.draw_into(self._threshold, q)
+        robot = self.self_filter.robot_depth(q)
         return self.finder.find(
-            frame.depth, threshold=self._threshold, background_threshold=self._background
+            frame.depth,
+            background_threshold=self.background.threshold,
+            robot_depth=robot,
+            robot_window=self.self_filter.window,
         )
 
     def update(

@@ -32,30 +32,47 @@ def _find(parent: IntArray, i: int) -> int:  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _hits(
-    depth: FloatArray, threshold: FloatArray, background: FloatArray, occupied: bool, hit: IntArray
+    depth: FloatArray,
+    background: FloatArray,
+    robot: FloatArray,
+    window: tuple[int, int, int, int],
+    occupied: bool,
+    hit: IntArray,
 ) -> None:  # pragma: no cover - compiled
-    """hit[v, u] = 1 for an obstacle pixel, 0 otherwise: a reading nearer than the threshold, or
-    (`occupied`) no reading where the background had one and the robot is not. Without branches
-    on the pixels, so that it vectorises (NaN is nearer than nothing)."""
+    """hit[v, u] = 1 for an obstacle pixel, 0 otherwise: a reading nearer than the background
+    threshold and than the robot's grown surface, or (`occupied`) no reading where the background
+    had one and the robot is not in front of it. The robot is only looked at in its window
+    [u0, u1) x [v0, v1) (inf elsewhere): the rest of the image is one comparison of two float32
+    images a pixel, without branches, so that it vectorises (NaN is nearer than nothing)."""
     h, w = depth.shape
+    u0, u1, v0, v1 = window
     if occupied:
         for v in range(h):
             for u in range(w):
                 d = depth[v, u]
-                t = threshold[v, u]
                 b = background[v, u]
-                hit[v, u] = (d < t) | ((d != d) & (b < np.inf) & (t == b))
+                hit[v, u] = (d < b) | ((d != d) & (b < np.inf))
+        for v in range(v0, v1):
+            for u in range(u0, u1):
+                d = depth[v, u]
+                b = background[v, u]
+                r = robot[v, u]
+                hit[v, u] = ((d < b) & (d < r)) | ((d != d) & (b < np.inf) & (r >= b))
     else:
         for v in range(h):
             for u in range(w):
-                hit[v, u] = depth[v, u] < threshold[v, u]
+                hit[v, u] = depth[v, u] < background[v, u]
+        for v in range(v0, v1):
+            for u in range(u0, u1):
+                hit[v, u] &= depth[v, u] < robot[v, u]
 
 
 @numba.njit(cache=True)
 def _obstacle_rows(
     depth: FloatArray,
-    threshold: FloatArray,
     background: FloatArray,
+    robot: FloatArray,
+    window: tuple[int, int, int, int],
     occupied: bool,
     near: float,
     min_blob_px: int,
@@ -66,13 +83,11 @@ def _obstacle_rows(
 ) -> tuple[IntArray, IntArray, FloatArray]:  # pragma: no cover - compiled
     """The obstacle pixels as CSR rows (row_start, columns, depths), specks dropped, in one go:
     which pixels are obstacles (`_hits`), their runs per row, union-find over touching runs,
-    then the kept runs' pixels. `threshold` is min(background threshold, the robot's grown
-    surface): one comparison a pixel; `background` (the background threshold alone) is read only
-    for the no-reading policy "occupied". `runs` (4, h ceil(w / 2) + 1), `values` (h w,),
+    then the kept runs' pixels. `runs` (4, h ceil(w / 2) + 1), `values` (h w,),
     `row_first` (h + 1,) and `hit` (h, w rounded up to 8) uint8 are scratch space, kept by the
     caller: fresh arrays of that size every frame would cost more than the work."""
     h, w = depth.shape
-    _hits(depth, threshold, background, occupied, hit[:, :w])
+    _hits(depth, background, robot, window, occupied, hit[:, :w])
     words = hit.view(np.uint64)  # eight pixels at a time: most of a frame is no obstacle
     starts, ends, run_row, first = runs[0], runs[1], runs[2], runs[3]
     n = 0
@@ -162,20 +177,43 @@ class ObstacleFinder:
         self._hit = np.zeros((height, -(-width // 8) * 8), dtype=np.uint8)
 
     def find(
-        self, depth: FloatArray, *, threshold: FloatArray, background_threshold: FloatArray
+        self,
+        depth: FloatArray,
+        *,
+        background_threshold: FloatArray,
+        robot_depth: FloatArray,
+        robot_window: tuple[int, int, int, int] | None = None,
     ) -> ObstacleRows:
         """The obstacle pixels of a frame (depth [m], NaN for no reading), row by row.
 
-        `threshold` [m] float64: min(background threshold, robot's grown surface) per pixel.
+        `background_threshold` [m] (BackgroundModel.threshold, float32): foreground is nearer;
+        `robot_depth` [m] the robot's grown surface (RobotSelfFilter), inf outside `robot_window`
+        [u0, u1) x [v0, v1) (the whole image if not given).
         """
         if np.shape(depth) != self.shape:
             raise ValueError(f"depth image of shape {np.shape(depth)}, expected {self.shape}")
+        for name, image in (
+            ("background_threshold", background_threshold),
+            ("robot_depth", robot_depth),
+        ):
+            if np.shape(image) != self.shape:
+                raise ValueError(f"{name} of shape {np.shape(image)}, expected {self.shape}")
+        h, w = self.shape
+        u0, u1, v0, v1 = (0, w, 0, h) if robot_window is None else robot_window
+        window = (max(u0, 0), min(u1, w), max(v0, 0), min(v1, h))
         row_start, columns, depths = _obstacle_rows(
-            np.asarray(depth, dtype=np.float32), threshold, background_threshold,
+            np.asarray(depth, dtype=np.float32), _floats(background_threshold),
+            np.asarray(robot_depth, dtype=np.float64), window,
             self.occupied, self.near_range_m, self.min_blob_px,
             self._runs, self._values, self._row_first, self._hit,
         )  # fmt: skip
         return ObstacleRows(row_start=row_start, columns=columns, depths=depths)
+
+
+def _floats(image: FloatArray) -> FloatArray:
+    """float32 or float64 as given (the comparison is exact either way), float64 otherwise."""
+    array = np.asarray(image)
+    return array if array.dtype in (np.float32, np.float64) else array.astype(np.float64)
 
 
 def obstacle_rows(
@@ -192,9 +230,7 @@ def obstacle_rows(
     finder = ObstacleFinder(
         width=w, height=h, min_blob_px=min_blob_px, no_reading=no_reading, near_range_m=near_range_m
     )
-    background = np.asarray(background_threshold, dtype=np.float64)
-    threshold = np.minimum(background, np.asarray(robot_depth, dtype=np.float64))
-    return finder.find(depth, threshold=threshold, background_threshold=background)
+    return finder.find(depth, background_threshold=background_threshold, robot_depth=robot_depth)
 
 
 def obstacle_image(

@@ -325,7 +325,7 @@ def _render_kind(
                     labels[v, u] = label
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _render_capsules(
     rows: FloatArray,
     row_labels: IntArray,
@@ -337,9 +337,13 @@ def _render_capsules(
     cy: float,
 ) -> None:  # pragma: no cover - compiled
     """`_render_kind` for capsules, the maths of `_ray_capsule` with every per-capsule constant
-    taken out of the pixel loop (two divisions and two roots a pixel at most, none on a miss)."""
+    taken out of the pixel loop, and without branches in it: each row's hits are computed into a
+    buffer, several pixels at a time in the processor's vector registers, then merged into the
+    image. (The "numpy" error model lets the divisions vectorise: none of them can be by zero, A
+    is tested and dd >= 1.) Rays along the axis are the general routine's, after the row."""
     h, w = depth.shape
     inv_fx, inv_fy = 1.0 / fx, 1.0 / fy
+    hits = np.empty(w)
     for i in range(rows.shape[0]):
         row = rows[i]
         u0, u1, v0, v1 = _capsule_window(row, fx, fy, cx, cy, w, h)
@@ -364,32 +368,31 @@ def _render_capsules(
         cb = bx * bx + by * by + bz * bz - r * r
         for v in range(v0, v1):
             dy = (v - cy) * inv_fy
+            axial = False
             for u in range(u0, u1):
                 dx = (u - cx) * inv_fx
                 dd = dx * dx + dy * dy + 1.0
                 dw = dx * wx + dy * wy + wz
                 A = dd - dw * dw * inv_ww
                 B = dx * qx + dy * qy + qz
-                if A <= 1e-18:  # along the axis: rare, the general routine
-                    t = _ray_capsule(dx, dy, 1.0, row)
-                else:
-                    disc = B * B - A * C
-                    if disc < 0.0:
-                        continue
-                    t = (-B - math.sqrt(disc)) / A
-                    s = (t * dw - aw) * inv_ww
-                    if s < 0.0 or s > 1.0:
-                        # the ball at the end the ray enters beyond
-                        if s < 0.0:
-                            bs, cs = dx * ax + dy * ay + az, ca
-                        else:
-                            bs, cs = dx * bx + dy * by + bz, cb
-                        disc = bs * bs - dd * cs
-                        if disc < 0.0:
-                            continue
-                        t = (bs - math.sqrt(disc)) / dd
-                    if t <= _NEAR:
-                        continue
+                disc = B * B - A * C  # < 0: the ray misses the infinite cylinder
+                t = (-B - math.sqrt(max(disc, 0.0))) / A
+                s = (t * dw - aw) * inv_ww  # outside [0, 1]: only the ball at that end
+                beyond_a = s < 0.0
+                bs = (dx * ax + dy * ay + az) if beyond_a else (dx * bx + dy * by + bz)
+                ds = bs * bs - dd * (ca if beyond_a else cb)
+                ts = (bs - math.sqrt(max(ds, 0.0))) / dd
+                t = t if (s >= 0.0) & (s <= 1.0) else (ts if ds >= 0.0 else np.inf)
+                hits[u] = t if (disc >= 0.0) & (t > _NEAR) else np.inf
+                axial |= A <= 1e-18
+            if axial:  # rare: the general routine for the rays along the axis
+                for u in range(u0, u1):
+                    dx = (u - cx) * inv_fx
+                    dw = dx * wx + dy * wy + wz
+                    if dx * dx + dy * dy + 1.0 - dw * dw * inv_ww <= 1e-18:
+                        hits[u] = _ray_capsule(dx, dy, 1.0, row)
+            for u in range(u0, u1):
+                t = hits[u]
                 if t < depth[v, u]:
                     depth[v, u] = t
                     labels[v, u] = label

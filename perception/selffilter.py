@@ -57,6 +57,11 @@ class RobotSelfFilter:
         self._window = self.draw_into(self._depth, q)
         return self._depth
 
+    @property
+    def window(self) -> tuple[int, int, int, int]:
+        """[u0, u1) x [v0, v1): the last `robot_depth` is inf outside it."""
+        return self._window
+
     def draw_into(self, depth: FloatArray, q: FloatArray) -> tuple[int, int, int, int]:
         """Draw the grown robot into a depth buffer (z-buffered: each pixel keeps the nearer);
         returns the window [u0, u1) x [v0, v1) it may have changed. (The labels buffer is the

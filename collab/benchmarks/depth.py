@@ -12,6 +12,9 @@ each round). On one core (run it under `taskset -c 0`), in one run, on the same 
 - `kdtree_frame_ms_median`: the Cartesian alternative on the same obstacle pixels: back-project to a
   point cloud, build a scipy cKDTree, query every control point's nearest point and the points
   within rho, and sum the repulsive vectors (the same self-filter and background included);
+- `kdtree_fast_build_frame_ms_median`: the same with the tree built by midpoint splits and without
+  shrinking its cells (`balanced_tree=False, compact_nodes=False`: scipy's options for a faster
+  build and slower queries, which pay when a tree serves one frame), timed in a second pass;
 - `max_abs_diff_m`: the largest difference between fast and reference distances.
 """
 
@@ -46,8 +49,11 @@ def _timed(work: Callable[[], object]) -> float:
     return time.perf_counter() - start
 
 
-def kdtree_pipeline(perception: object, frame: object, q: np.ndarray) -> np.ndarray:
-    """Nearest distances and repulsive vectors from a point cloud and a cKDTree (camera frame)."""
+def kdtree_pipeline(
+    perception: object, frame: object, q: np.ndarray, *, fast_build: bool = False
+) -> np.ndarray:
+    """Nearest distances and repulsive vectors from a point cloud and a cKDTree (camera frame);
+    `fast_build`: built with midpoint splits, its cells not shrunk to the points."""
     from scipy.spatial import cKDTree
 
     from perception.depth_perception import DepthPerception
@@ -64,7 +70,7 @@ def kdtree_pipeline(perception: object, frame: object, q: np.ndarray) -> np.ndar
     if len(cloud) == 0:
         out[:, 0] = np.inf
         return out
-    tree = cKDTree(cloud)
+    tree = cKDTree(cloud, balanced_tree=not fast_build, compact_nodes=not fast_build)
     nearest, _ = tree.query(points)
     for i, (p, r) in enumerate(zip(points, perception.radii, strict=True)):
         near = tree.query_ball_point(p, space.rho_m + r)
@@ -130,6 +136,12 @@ def run(args: argparse.Namespace) -> int:
         frame_s.append(_timed(partial(perception.update, frame, q)))
         kdtree_s.append(_timed(partial(kdtree_pipeline, perception, frame, q)))
         in_rho.append(int(fast(rows).count.sum()))
+    fast_build = partial(kdtree_pipeline, fast_build=True)
+    fast_build(perception, frames[0], q)
+    kdtree_fast_build_s = []
+    for frame in frames[1:]:  # as warm as the pass above: the frame's obstacles found once first
+        perception.obstacles(frame, q)
+        kdtree_fast_build_s.append(_timed(partial(fast_build, perception, frame, q)))
     reference_s, diffs = [], []
     for frame in frames[1 : 1 + args.reference_frames]:
         rows = perception.obstacles(frame, q)
@@ -157,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
         "reference_control_points_per_s": n_points / float(np.median(reference_s)),
         "frame_ms_median": float(np.median(frame_s) * 1e3),
         "kdtree_frame_ms_median": float(np.median(kdtree_s) * 1e3),
+        "kdtree_fast_build_frame_ms_median": float(np.median(kdtree_fast_build_s) * 1e3),
         "max_abs_diff_m": max(diffs),
         "control_points": n_points,
         "frames": len(frames) - 1,
@@ -164,6 +177,9 @@ def run(args: argparse.Namespace) -> int:
         "image": [k.width, k.height],
     }
     result["speedup_vs_kdtree"] = float(np.median(kdtree_s)) / float(np.median(frame_s))
+    result["speedup_vs_kdtree_fast_build"] = float(np.median(kdtree_fast_build_s)) / float(
+        np.median(frame_s)
+    )
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
@@ -180,6 +196,14 @@ def run(args: argparse.Namespace) -> int:
         print(f"{name:44} {value}")
     print(f"{'whole frame, depth space':44} {result['frame_ms_median']:9.2f} ms")
     print(f"{'whole frame, point cloud + cKDTree':44} {result['kdtree_frame_ms_median']:9.2f} ms")
+    print(
+        f"{'whole frame, the same, fast tree build':44} "
+        f"{result['kdtree_fast_build_frame_ms_median']:9.2f} ms"
+    )
     print(f"{'depth space vs k-d tree':44} {result['speedup_vs_kdtree']:9.1f} x")
+    print(
+        f"{'depth space vs k-d tree, fast build':44} "
+        f"{result['speedup_vs_kdtree_fast_build']:9.1f} x"
+    )
     print(f"{'max |fast - reference|':44} {result['max_abs_diff_m']:9.1e} m")
     return 0

@@ -11,7 +11,7 @@ from collab.sim.scene import PERSON, ROBOT
 from perception.background import BackgroundModel, kinect_sigma
 from perception.depth_perception import DepthPerception
 from perception.geometry import Primitives
-from perception.obstacles import obstacle_image, obstacle_rows
+from perception.obstacles import ObstacleFinder, obstacle_image, obstacle_rows
 
 
 @pytest.fixture(scope="module")
@@ -116,3 +116,36 @@ def test_a_checkerboard_of_single_pixels_is_every_pixel(width: int) -> None:
         depth, background_threshold=threshold, robot_depth=robot, min_blob_px=int((depth < 2).sum())
     )
     np.testing.assert_array_equal(np.isfinite(kept), depth < 2.0 if width > 1 else False)
+
+
+@pytest.mark.parametrize("no_reading", ["ignore", "occupied"])
+def test_obstacle_pixels_are_nearer_than_background_and_robot(no_reading: str) -> None:
+    """Against the plain expression on random images: float32 readings and background, the
+    robot's float64 surface inside its window (inf outside), readings missing here and there;
+    the finder told the window finds what the whole image gives."""
+    rng = np.random.default_rng(3)
+    h, w = 60, 84
+    depth = rng.uniform(1.0, 3.0, (h, w)).astype(np.float32)
+    depth[rng.random((h, w)) < 0.1] = np.nan
+    background = rng.uniform(1.0, 3.0, (h, w)).astype(np.float32)
+    background[rng.random((h, w)) < 0.05] = np.inf  # unknown background
+    robot = np.full((h, w), np.inf)
+    window = (13, 50, 7, 41)
+    robot[7:41, 13:50] = rng.uniform(1.0, 3.0, (34, 37))
+    robot[7:41, 13:50][rng.random((34, 37)) < 0.3] = np.inf  # the window is not all robot
+    ties = rng.random((h, w)) < 0.05
+    robot[ties] = background[ties]  # the robot exactly at the background threshold
+    with np.errstate(invalid="ignore"):
+        expected = depth < np.minimum(background.astype(np.float64), robot)
+        if no_reading == "occupied":
+            expected |= np.isnan(depth) & np.isfinite(background) & (robot >= background)
+    whole = obstacle_image(
+        depth, background_threshold=background, robot_depth=robot, min_blob_px=1,
+        no_reading=no_reading,
+    )  # fmt: skip
+    np.testing.assert_array_equal(np.isfinite(whole), expected)
+    finder = ObstacleFinder(width=w, height=h, min_blob_px=1, no_reading=no_reading)
+    rows = finder.find(
+        depth, background_threshold=background, robot_depth=robot, robot_window=window
+    )
+    np.testing.assert_array_equal(rows.to_image(w, h), whole)

@@ -129,3 +129,34 @@ def test_the_nearer_primitive_wins_and_drawing_over_a_background_is_the_same() -
     over = render_depth(camera, ball, background=render_depth(camera, wall))
     assert np.array_equal(once[0], over[0]) and np.array_equal(once[1], over[1])
     assert once[1][24, 32] == 2 and once[1][0, 0] == 1
+
+
+@pytest.mark.parametrize(
+    ("pixel", "z_a", "z_b"),
+    [
+        ((32, 24), 1.5, 2.5),
+        ((0, 0), 1.5, 2.5),
+        ((25, 41), 1.3070682647451461, 0.5503783629581965),
+        ((3, 4), 2.557354698219912, 1.7489662214800967),
+    ],
+)
+def test_a_capsule_seen_end_on_equals_brute_force(
+    pixel: tuple[int, int], z_a: float, z_b: float
+) -> None:
+    """A capsule whose axis is the ray of one pixel: that ray runs along it (the renderer's rare
+    case, taken after the row), its neighbours nearly so; either end nearer the camera. In the
+    last two, the row's formula alone would divide 0 by 0 on that ray and miss the capsule."""
+    camera = Camera(intrinsics=SMALL, T_world_camera=np.eye(4))
+    u, v = pixel
+    ray = np.array([(u - SMALL.cx) / SMALL.fx, (v - SMALL.cy) / SMALL.fy, 1.0])
+    scene = Primitives.build(
+        capsules=[(z_a * ray, z_b * ray, 0.1, 1), (2.0 * ray, 2.0 * ray + [0.3, 0, 0], 0.1, 2)]
+    )
+    depth, labels = render_depth(camera, scene)
+    ref_depth, ref_labels = render_depth_reference(camera, scene)
+    hit = np.isfinite(ref_depth)
+    assert np.array_equal(np.isfinite(depth), hit) and np.array_equal(labels, ref_labels)
+    np.testing.assert_allclose(depth[hit], ref_depth[hit], atol=1e-9, rtol=0)
+    # along the axis, the ray enters the near end's ball, 0.1 m before it
+    assert depth[v, u] == pytest.approx(min(z_a, z_b) - 0.1 / np.linalg.norm(ray), abs=1e-9)
+    assert labels[v, u] == 1
