@@ -38,20 +38,27 @@ def _hits(
     window: tuple[int, int, int, int],
     occupied: bool,
     hit: IntArray,
+    row_hit: IntArray,
 ) -> None:  # pragma: no cover - compiled
     """hit[v, u] = 1 for an obstacle pixel, 0 otherwise: a reading nearer than the background
     threshold and than the robot's grown surface, or (`occupied`) no reading where the background
     had one and the robot is not in front of it. The robot is only looked at in its window
     [u0, u1) x [v0, v1) (inf elsewhere): the rest of the image is one comparison of two float32
-    images a pixel, without branches, so that it vectorises (NaN is nearer than nothing)."""
+    images a pixel, without branches, so that it vectorises (NaN is nearer than nothing).
+    row_hit[v] = 0 when row v has no obstacle pixel (1 may still mean none: the robot's pass
+    does not clear it)."""
     h, w = depth.shape
     u0, u1, v0, v1 = window
     if occupied:
         for v in range(h):
+            any_hit = 0
             for u in range(w):
                 d = depth[v, u]
                 b = background[v, u]
-                hit[v, u] = (d < b) | ((d != d) & (b < np.inf))
+                x = (d < b) | ((d != d) & (b < np.inf))
+                hit[v, u] = x
+                any_hit |= x
+            row_hit[v] = any_hit
         for v in range(v0, v1):
             for u in range(u0, u1):
                 d = depth[v, u]
@@ -60,8 +67,12 @@ def _hits(
                 hit[v, u] = ((d < b) & (d < r)) | ((d != d) & (b < np.inf) & (r >= b))
     else:
         for v in range(h):
+            any_hit = 0
             for u in range(w):
-                hit[v, u] = depth[v, u] < background[v, u]
+                x = depth[v, u] < background[v, u]
+                hit[v, u] = x
+                any_hit |= x
+            row_hit[v] = any_hit
         for v in range(v0, v1):
             for u in range(u0, u1):
                 hit[v, u] &= depth[v, u] < robot[v, u]
@@ -80,20 +91,23 @@ def _obstacle_rows(
     values: FloatArray,
     row_first: IntArray,
     hit: IntArray,
+    row_hit: IntArray,
 ) -> tuple[IntArray, IntArray, FloatArray]:  # pragma: no cover - compiled
     """The obstacle pixels as CSR rows (row_start, columns, depths), specks dropped, in one go:
     which pixels are obstacles (`_hits`), their runs per row, union-find over touching runs,
-    then the kept runs' pixels. `runs` (4, h ceil(w / 2) + 1), `values` (h w,),
-    `row_first` (h + 1,) and `hit` (h, w rounded up to 8) uint8 are scratch space, kept by the
-    caller: fresh arrays of that size every frame would cost more than the work."""
+    then the kept runs' pixels. `runs` (4, h ceil(w / 2) + 1), `values` (h w,), `row_first`
+    (h + 1,), `hit` (h, w rounded up to 8) and `row_hit` (h,) uint8 are scratch space, kept by
+    the caller: fresh arrays of that size every frame would cost more than the work."""
     h, w = depth.shape
-    _hits(depth, background, robot, window, occupied, hit[:, :w])
+    _hits(depth, background, robot, window, occupied, hit[:, :w], row_hit)
     words = hit.view(np.uint64)  # eight pixels at a time: most of a frame is no obstacle
     starts, ends, run_row, first = runs[0], runs[1], runs[2], runs[3]
     n = 0
     m = 0
     for v in range(h):
         row_first[v] = n
+        if not row_hit[v]:
+            continue
         inside = False
         u = 0
         while u < w:
@@ -175,6 +189,7 @@ class ObstacleFinder:
         self._row_first = np.zeros(height + 1, dtype=np.int64)
         # whole 8-pixel words a row (the padding never hits)
         self._hit = np.zeros((height, -(-width // 8) * 8), dtype=np.uint8)
+        self._row_hit = np.zeros(height, dtype=np.uint8)
 
     def find(
         self,
@@ -205,7 +220,7 @@ class ObstacleFinder:
             np.asarray(depth, dtype=np.float32), _floats(background_threshold),
             np.asarray(robot_depth, dtype=np.float64), window,
             self.occupied, self.near_range_m, self.min_blob_px,
-            self._runs, self._values, self._row_first, self._hit,
+            self._runs, self._values, self._row_first, self._hit, self._row_hit,
         )  # fmt: skip
         return ObstacleRows(row_start=row_start, columns=columns, depths=depths)
 

@@ -26,6 +26,7 @@ IntArray = np.ndarray
 
 NO_HIT = np.inf
 _NEAR = 1e-6  # [m] hits nearer than this to the camera centre do not count
+_NO_LABELS = np.full((1, 1), -1, dtype=np.int32)  # the labels buffer when only depth is drawn
 
 
 # --- ray-primitive intersections (ray from the origin along d; return the entry depth or inf) ---
@@ -335,12 +336,14 @@ def _render_capsules(
     fy: float,
     cx: float,
     cy: float,
+    with_labels: bool,
 ) -> None:  # pragma: no cover - compiled
-    """`_render_kind` for capsules, the maths of `_ray_capsule` with every per-capsule constant
-    taken out of the pixel loop, and without branches in it: each row's hits are computed into a
-    buffer, several pixels at a time in the processor's vector registers, then merged into the
-    image. (The "numpy" error model lets the divisions vectorise: none of them can be by zero, A
-    is tested and dd >= 1.) Rays along the axis are the general routine's, after the row."""
+    """`_render_kind` for capsules (the labels untouched without `with_labels`): the maths of
+    `_ray_capsule` with every per-capsule constant taken out of the pixel loop, and without
+    branches in it. Each row's hits are computed into a buffer, several pixels at a time in the
+    processor's vector registers, then merged into the image. (The "numpy" error model lets the
+    divisions vectorise: none of them can be by zero, A is tested and dd >= 1.) Rays along the
+    axis are the general routine's, after the row."""
     h, w = depth.shape
     inv_fx, inv_fy = 1.0 / fx, 1.0 / fy
     hits = np.empty(w)
@@ -358,7 +361,8 @@ def _render_capsules(
                     t = _ray_sphere((u - cx) * inv_fx, dy, 1.0, ax, ay, az, r)
                     if t < depth[v, u]:
                         depth[v, u] = t
-                        labels[v, u] = label
+                        if with_labels:
+                            labels[v, u] = label
             continue
         inv_ww = 1.0 / ww
         aw = ax * wx + ay * wy + az * wz
@@ -391,11 +395,15 @@ def _render_capsules(
                     dw = dx * wx + dy * wy + wz
                     if dx * dx + dy * dy + 1.0 - dw * dw * inv_ww <= 1e-18:
                         hits[u] = _ray_capsule(dx, dy, 1.0, row)
-            for u in range(u0, u1):
-                t = hits[u]
-                if t < depth[v, u]:
-                    depth[v, u] = t
-                    labels[v, u] = label
+            if with_labels:
+                for u in range(u0, u1):
+                    t = hits[u]
+                    if t < depth[v, u]:
+                        depth[v, u] = t
+                        labels[v, u] = label
+            else:
+                for u in range(u0, u1):
+                    depth[v, u] = min(depth[v, u], hits[u])
 
 
 def render_depth(
@@ -439,7 +447,7 @@ def render_depth_into(
         if not len(rows):
             continue
         if kind == 1:
-            _render_capsules(rows, row_labels, depth, labels, k.fx, k.fy, k.cx, k.cy)
+            _render_capsules(rows, row_labels, depth, labels, k.fx, k.fy, k.cx, k.cy, True)
         else:
             _render_kind(kind, rows, row_labels, depth, labels, k.fx, k.fy, k.cx, k.cy)
         u0, u1, v0, v1 = _kind_window(kind, rows, k.fx, k.fy, k.cx, k.cy, k.width, k.height)
@@ -483,10 +491,15 @@ def capsules_window(
 
 
 def render_capsules_into(
-    depth: FloatArray, labels: IntArray, camera: Camera, capsules_world: FloatArray, label: int
+    depth: FloatArray,
+    labels: IntArray | None,
+    camera: Camera,
+    capsules_world: FloatArray,
+    label: int,
 ) -> tuple[int, int, int, int]:
-    """Draw capsules (world frame, rows a, b, radius) into existing buffers, z-buffered; returns
-    the window they can have touched, so a caller reusing the buffers can reset just that."""
+    """Draw capsules (world frame, rows a, b, radius) into existing buffers, z-buffered (the
+    depth alone when `labels` is None); returns the window they can have touched, so a caller
+    reusing the buffers can reset just that."""
     k = camera.intrinsics
     T = camera.T_camera_world
     rows = np.empty_like(capsules_world, dtype=np.float64)
@@ -494,8 +507,9 @@ def render_capsules_into(
     rows[:, 3:6] = capsules_world[:, 3:6] @ T[:3, :3].T + T[:3, 3]
     rows[:, 6] = capsules_world[:, 6]
     _render_capsules(
-        rows, np.full(len(rows), label, dtype=np.int32), depth, labels, k.fx, k.fy, k.cx, k.cy
-    )
+        rows, np.full(len(rows), label, dtype=np.int32), depth,
+        _NO_LABELS if labels is None else labels, k.fx, k.fy, k.cx, k.cy, labels is not None,
+    )  # fmt: skip
     return capsules_window(rows, k.fx, k.fy, k.cx, k.cy, k.width, k.height)
 
 

@@ -35,7 +35,6 @@ class RobotSelfFilter:
         self.margin_px = margin_px
         k = camera.intrinsics
         self._depth = np.full((k.height, k.width), np.inf)
-        self._labels = np.full((k.height, k.width), -1, dtype=np.int32)
         self._window = (0, 0, 0, 0)
 
     def grown_capsules(self, q: FloatArray) -> FloatArray:
@@ -64,11 +63,8 @@ class RobotSelfFilter:
 
     def draw_into(self, depth: FloatArray, q: FloatArray) -> tuple[int, int, int, int]:
         """Draw the grown robot into a depth buffer (z-buffered: each pixel keeps the nearer);
-        returns the window [u0, u1) x [v0, v1) it may have changed. (The labels buffer is the
-        renderer's scratch and never read.)"""
-        return render_capsules_into(
-            depth, self._labels, self.camera, self.grown_capsules(q), ROBOT_LABEL
-        )
+        returns the window [u0, u1) x [v0, v1) it may have changed."""
+        return render_capsules_into(depth, None, self.camera, self.grown_capsules(q), ROBOT_LABEL)
 
     def mask(self, depth: FloatArray, q: FloatArray) -> BoolArray:
         """Pixels that are the robot or lie behind it."""
