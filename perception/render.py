@@ -342,8 +342,9 @@ def _render_capsules(
     `_ray_capsule` with every per-capsule constant taken out of the pixel loop, and without
     branches in it. Each row's hits are computed into a buffer, several pixels at a time in the
     processor's vector registers, then merged into the image. (The "numpy" error model lets the
-    divisions vectorise: none of them can be by zero, A is tested and dd >= 1.) Rays along the
-    axis are the general routine's, after the row."""
+    divisions vectorise: a division by zero gives inf or NaN instead of raising. dd >= 1; A is
+    zero only for a ray along the axis, and such rays are redone by the general routine after
+    the row.)"""
     h, w = depth.shape
     inv_fx, inv_fy = 1.0 / fx, 1.0 / fy
     hits = np.empty(w)
