@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -25,6 +26,8 @@ class EndpointerConfig:
     max_utterance_s: float = 5.0  # [s] an utterance is cut after this long
     floor_start_db: float = -60.0  # [dBFS] noise floor assumed when the stream starts
     floor_rise_db_s: float = 3.0  # [dB/s] how fast the noise floor follows a louder background
+    floor_window_s: float = 0.1  # [s] the floor follows the level averaged over this long
+    silence_db: float = -90.0  # [dBFS] quieter audio (1 LSB rms is -90.3) is digital silence
 
     def __post_init__(self) -> None:
         if self.aggressiveness not in (0, 1, 2, 3):
@@ -36,6 +39,8 @@ class EndpointerConfig:
                 raise CollabError(f"endpointer {name} must be >= 0 [s]")
         if self.max_utterance_s <= self.hangover_s:
             raise CollabError("endpointer max_utterance_s must exceed hangover_s [s]")
+        if not 0 < self.floor_window_s <= 2.0:
+            raise CollabError("endpointer floor_window_s must be in (0, 2] [s]")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -78,6 +83,7 @@ class Endpointer:
         self._t_last_voiced = 0.0
         self._voiced_s = 0.0
         self._floor_db = self.config.floor_start_db
+        self._powers: deque[float] = deque(maxlen=max(1, round(c.floor_window_s / CHUNK_S)))
         self._t_prev: float | None = None
 
     @property
@@ -141,7 +147,11 @@ class Endpointer:
         level = level_db(chunk)
         dt = CHUNK_S if self._t_prev is None else max(0.0, chunk.t - self._t_prev)
         self._t_prev = chunk.t
-        self._floor_db = min(level, self._floor_db + self.config.floor_rise_db_s * dt)
+        self._powers.append(10.0 ** (level / 10.0))
+        smooth_db = 10.0 * math.log10(sum(self._powers) / len(self._powers))
+        if smooth_db >= self.config.silence_db:  # digital silence, or a dropout, is not the floor
+            rise = self.config.floor_rise_db_s * dt
+            self._floor_db = min(smooth_db, self._floor_db + rise)
         if level < self._floor_db + self.config.gate_db:
             return False
         return bool(self._vad.is_speech(chunk.samples.tobytes(), SAMPLE_RATE_HZ))

@@ -24,6 +24,7 @@ from speech.endpointer import EndpointerConfig
 from speech.garbage import GARBAGE_VERSION, Lexicon, garbage_words
 from speech.recognizers import Decision, UtteranceRecognizer
 from speech.vocabulary import Vocabulary
+from speech.wav import SAMPLE_RATE_HZ
 
 _SEARCH = "commands"
 _NO_PROB = -536_870_912  # pocketsphinx's log(0)
@@ -50,6 +51,9 @@ class PocketsphinxConfig:
     nbest: int = 10  # [hypotheses] N-best list for the confidence
     min_confidence: float = 0.0  # [0, 1] below it an accepted phrase is rejected after all
     dither_rms: float = 30.0  # [int16 LSB] noise added before decoding (about -60 dBFS)
+    # [s] silence (the dither alone) decoded after each utterance's audio, at the cut: the search
+    # ends in silence as after a longer hangover, which no one waits for
+    tail_silence_s: float = 0.1
     # The search: pocketsphinx's beams; narrower ones (1e-40, 1e-24) saved a third of the CPU time
     # but lost the demo's "hand over" and "stop now" in the session's noise. Two Gaussians per
     # frame instead of pocketsphinx's 4: as accurate on the dev voices, and cheaper.
@@ -71,6 +75,8 @@ class PocketsphinxConfig:
             raise CollabError(f"pocketsphinx min_confidence {self.min_confidence}: valid: 0..1")
         if self.dither_rms < 0:
             raise CollabError("pocketsphinx dither_rms must be >= 0 [LSB]")
+        if not 0 <= self.tail_silence_s <= 1:
+            raise CollabError("pocketsphinx tail_silence_s must be in [0, 1] [s]")
         if not (0 < self.beam < 1 and 0 < self.word_beam < 1):
             raise CollabError("pocketsphinx beam and word_beam must be in (0, 1)")
         if self.top_gaussians < 1:
@@ -142,6 +148,7 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         if c.model_dir is None:  # another model has a cepstral mean of its own
             self._decoder.set_cmn(",".join(f"{x:g}" for x in SPEECH_CMN))
         self._rng = np.random.default_rng(c.seed)
+        self._tail = np.zeros(round(c.tail_silence_s * SAMPLE_RATE_HZ), dtype=np.int16)
 
     def begin(self) -> None:
         self._decoder.start_utt()
@@ -155,6 +162,8 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
 
     def finish(self) -> Decision:
         decoder = self._decoder
+        if self._tail.size:
+            self.feed(self._tail)
         decoder.end_utt()
         hyp = decoder.hyp()
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""

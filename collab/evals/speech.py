@@ -13,7 +13,9 @@ tuned on one split are reported on voices that they never saw.
 
 A clip's answer is the first accepted intent among the events of its stream (none if all were
 rejected). Latency is, per accepted event, the stream time from the end of speech to the decision
-plus the wall time of the call that made it. The real-time factor is the recognizer's CPU time
+plus the wall time of the call that made it; the end of speech is the clip's own, found offline
+in the clean clip (the end of its last 10 ms frame within 40 dB of its loudest), not the
+endpointer's. The real-time factor is the recognizer's CPU time
 (`time.process_time`) over the duration of the clips (padding not counted): on a shared machine
 the wall time measures the other jobs too, so it is given beside it (`real_time_factor_wall`).
 """
@@ -33,6 +35,8 @@ HELP = "voice commands: recall per intent, false accepts, latency, real-time fac
 LEAD_S = 0.3  # [s] room tone before each clip
 TAIL_S = 0.6  # [s] room tone after each clip (more than the endpointer's hangover)
 ROOM_TONE_RMS = 10.0  # [int16 LSB] about -70 dBFS
+END_FRAME_S = 0.01  # [s] frames of the offline end of speech
+END_RANGE_DB = 40.0  # [dB] the end of speech: the last frame within this of the loudest
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -186,6 +190,7 @@ def _stream(
     if noise is not None and snr_db is not None:
         stream = mix_at_snr(stream, noise, snr_db=snr_db, rng=rng)
     answer: str | None = None
+    t_speech_end = t0 + LEAD_S + speech_end_s(clip)
     chunks = list(chunks_of(stream, t0=t0))
     for i, chunk in enumerate(chunks):
         start, start_cpu = time.perf_counter(), time.process_time()
@@ -197,11 +202,29 @@ def _stream(
         tally.cpu_s += time.process_time() - start_cpu
         for event in events:
             if event.intent is not None:
-                tally.latencies_ms.append(1000.0 * (event.t_event - event.t_end + wall))
+                tally.latencies_ms.append(1000.0 * (event.t_event - t_speech_end + wall))
                 answer = answer or event.intent
     tally.clips += 1
     tally.audio_s += len(clip) / SAMPLE_RATE_HZ
     return answer, chunks[-1].t_end
+
+
+def speech_end_s(clip: Any) -> float:
+    """[s] the end of speech in a clean clip (int16 at 16 kHz): the end of its last 10 ms frame
+    whose level is within END_RANGE_DB of its loudest frame's (0 for a silent clip)."""
+    import numpy as np
+
+    from speech.wav import SAMPLE_RATE_HZ
+
+    n = round(END_FRAME_S * SAMPLE_RATE_HZ)
+    frames = len(clip) // n
+    if frames == 0:
+        return len(clip) / SAMPLE_RATE_HZ
+    power = np.mean(clip[: frames * n].astype(np.float64).reshape(frames, n) ** 2, axis=1)
+    if power.max() == 0.0:
+        return 0.0
+    loud = np.flatnonzero(power >= power.max() * 10.0 ** (-END_RANGE_DB / 10.0))
+    return float((loud[-1] + 1) * n / SAMPLE_RATE_HZ)
 
 
 def _results(tally: _Tally, intents: Any) -> dict[str, Any]:

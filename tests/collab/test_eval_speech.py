@@ -6,9 +6,12 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from collab.cli import main
+from collab.evals.speech import speech_end_s
+from speech.wav import read_wav
 
 CORPUS = Path(__file__).resolve().parents[2] / "recordings" / "speech"
 
@@ -48,7 +51,8 @@ def test_a_custom_vocabulary_gives_the_documented_json(
     assert results["false_accept_rate"] == 0.0
     assert results["confusions"]["none"] == {"none": 2}
     assert results["intents_without_clips"] == ["left"]
-    assert 0 < results["latency_ms_median"] < 1000 and results["real_time_factor"] > 0
+    # from the end of speech: at least the endpointer's 0.2 s hangover
+    assert 200 <= results["latency_ms_median"] < 1000 and results["real_time_factor"] > 0
 
 
 def test_noise_is_mixed_from_the_noise_folder(
@@ -81,3 +85,14 @@ def test_bad_folders_are_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "--snr needs noise" in capsys.readouterr().err
     assert main(["eval", "speech", str(tmp_path)]) == 2
     assert "a.wav: not a WAV file" in capsys.readouterr().err
+
+
+def test_the_end_of_speech_is_found_in_the_clip_itself() -> None:
+    """Latency counts from the clip's own end of speech, not from the endpointer's: found in the
+    clean clip, whatever silence or room tone pads it."""
+    clip = read_wav(CORPUS / "stop" / "espeak-en-gb-m3-s150-p40.wav").astype(np.float64)
+    rng = np.random.default_rng(0)
+    for pad in (np.zeros(8000), rng.normal(0.0, 10.0, 8000)):  # digital silence, room tone
+        padded = np.round(np.concatenate([pad, clip, pad])).astype(np.int16)
+        assert speech_end_s(padded) == pytest.approx(0.5 + len(clip) / 16000, abs=0.011)
+    assert speech_end_s(np.zeros(16000, dtype=np.int16)) == 0.0

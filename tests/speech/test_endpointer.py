@@ -44,6 +44,16 @@ def test_a_clip_with_two_utterances_is_cut_in_two() -> None:
     assert 0.2 <= first.t_start - first.t0 <= 0.3  # the pre-roll keeps the onset
 
 
+def test_digital_silence_inside_speech_does_not_lower_the_noise_floor() -> None:
+    """The stop of this clip is 20 ms of zeros: a floor that fell to them let the room tone after
+    the word through the gate, and the utterance ran on until webrtcvad's own hangover (70 ms)."""
+    rng = np.random.default_rng(3)
+    clip = read_wav(CORPUS / "stop" / "espeak-en-gb-m3-s150-p40.wav")
+    assert level_db(AudioChunk(t=0.28, samples=clip[4480:4800])) < -90  # the zeros
+    [only] = cut(np.concatenate([room(0.5, rng), clip, room(0.6, rng)]))
+    assert only.t_end == pytest.approx(0.5 + len(clip) / 16000, abs=0.025)
+
+
 def test_room_tone_and_a_click_are_no_utterance() -> None:
     rng = np.random.default_rng(1)
     stream = room(3.0, rng)
@@ -72,3 +82,5 @@ def test_bad_settings_are_refused() -> None:
         EndpointerConfig(aggressiveness=5)
     with pytest.raises(CollabError, match="max_utterance_s must exceed hangover_s"):
         EndpointerConfig(max_utterance_s=0.1)
+    with pytest.raises(CollabError, match=r"floor_window_s must be in \(0, 2\]"):
+        EndpointerConfig(floor_window_s=0.0)

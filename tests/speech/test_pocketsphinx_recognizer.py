@@ -165,3 +165,5 @@ def test_bad_settings_are_refused() -> None:
         PocketsphinxConfig(min_confidence=1.5)
     with pytest.raises(CollabError, match=r"garbage_prior 0\.0: valid: \(0, 1\]"):
         PocketsphinxConfig(garbage_prior=0.0)
+    with pytest.raises(CollabError, match=r"tail_silence_s must be in \[0, 1\]"):
+        PocketsphinxConfig(tail_silence_s=-0.1)
