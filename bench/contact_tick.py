@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
@@ -23,6 +24,7 @@ PERIOD_S = 0.001
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__).parse_args()  # --help, and no stray arguments
     robot = RobotModel.default()
     calibration = load_contact_calibration(default_calibration_path())
     q0 = rest_posture()

@@ -6,6 +6,7 @@ benchmark needs nothing beside the project.
 
 from __future__ import annotations
 
+import argparse
 import time
 from collections.abc import Callable
 
@@ -25,6 +26,7 @@ def per_call_us(step: Callable[[], object], calls: int) -> float:
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__).parse_args()  # --help, and no stray arguments
     rng = np.random.default_rng(0)
     template = rng.normal(size=(60, 8))
     x = rng.normal(size=8)

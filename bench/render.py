@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from collab.arguments import positive_int
 from collab.config import load_session_config
 from collab.sim.cell import build_cell
 from collab.sim.scene import static_scene
@@ -36,7 +37,7 @@ def median_ms(work: Callable[[], object], repeat: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="Benchmark the depth renderer.")
-    parser.add_argument("--frames", type=int, default=50, help="frames timed per row")
+    parser.add_argument("--frames", type=positive_int, default=50, help="frames timed per row")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args()
 

@@ -22,6 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from collab.arguments import seconds  # noqa: E402
 from collab.config import SessionConfig, load_session_config  # noqa: E402
 from collab.session import build_simulated_session  # noqa: E402
 from collab.sim.settings import CameraConfig  # noqa: E402
@@ -58,7 +59,7 @@ def measure(config: SessionConfig, *, log: bool, folder: Path) -> tuple[float, f
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("scenarios", nargs="*", default=None)
-    parser.add_argument("--duration", type=float, default=None, help="simulated seconds each")
+    parser.add_argument("--duration", type=seconds, default=None, help="simulated seconds each")
     args = parser.parse_args()
     names = args.scenarios or [ARM_ONLY, "pick_and_place", "coexistence", "demo"]
     print(f"{'scenario':<40}{'logging':>8}{'sim s':>7}{'RTF wall':>10}{'RTF cpu':>9}{'us/tick':>9}")

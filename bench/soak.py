@@ -30,6 +30,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's collab, whatever is installed
 
+from collab.arguments import positive_float  # noqa: E402
 from collab.config import SessionConfig  # noqa: E402
 from collab.session import Logger, Session, build_simulated_session  # noqa: E402
 from collab.sim.settings import HumanConfig, MotionConfig  # noqa: E402
@@ -99,7 +100,9 @@ class Progress:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--minutes", type=float, default=30.0, help="simulated minutes (30)")
+    parser.add_argument(
+        "--minutes", type=positive_float, default=30.0, help="simulated minutes (30)"
+    )
     parser.add_argument("--record", type=Path, metavar="DIR", help="record the session here")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     args = parser.parse_args()

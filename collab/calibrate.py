@@ -6,25 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {text!r}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
+from collab.arguments import non_negative_int, positive_float, positive_int
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -54,30 +36,34 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     contact.add_argument(
         "--scenario",
         metavar="SCENARIO",
-        help="take the robot and the simulated arm's errors from this scenario (default: default)",
+        help="take the robot and the simulated arm's errors from this scenario (default: demo)",
     )
     contact.add_argument(
-        "--arms", type=_positive_int, default=8, metavar="N", help="simulated arms (default 8)"
+        "--arms", type=positive_int, default=8, metavar="N", help="simulated arms (default 8)"
     )
     contact.add_argument(
         "--duration",
-        type=_positive_float,
+        type=positive_float,
         default=60.0,
         metavar="S",
         help="simulated seconds of free motion per arm (default 60)",
     )
     contact.add_argument(
-        "--gain", type=_positive_float, default=300.0, metavar="K", help="K_I [1/s] (default 300)"
+        "--gain", type=positive_float, default=300.0, metavar="K", help="K_I [1/s] (default 300)"
     )
     contact.add_argument(
         "--margin",
-        type=_positive_float,
+        type=positive_float,
         default=2.0,
         metavar="M",
         help="threshold = M x the largest |r| seen, M >= 1 (default 2)",
     )
     contact.add_argument(
-        "--first-seed", type=int, default=1000, metavar="N", help="seed of the first arm (1000)"
+        "--first-seed",
+        type=non_negative_int,
+        default=1000,
+        metavar="N",
+        help="seed of the first arm (1000)",
     )
     contact.add_argument("--quiet", action="store_true", help="no progress bar")
     contact.set_defaults(handler=_calibrate_contact)

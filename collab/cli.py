@@ -7,6 +7,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from collab.arguments import non_negative_int, seconds
 from collab.config import load_session_config, scenario_names, scenario_path
 from collab.outputs import add_output_arguments, open_loggers, report
 from perception.errors import CollabError
@@ -36,16 +37,6 @@ EVAL_MODULES: tuple[str, ...] = (
 BENCH_MODULES: tuple[str, ...] = ("collab.benchmarks.depth",)
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return value
-
-
 def _add_run(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     run = subparsers.add_parser(
         "run",
@@ -64,11 +55,13 @@ def _add_run(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     run.add_argument(
         "--duration",
-        type=_positive_float,
+        type=seconds,
         metavar="S",
         help="simulated seconds (overrides the scenario)",
     )
-    run.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the scenario)")
+    run.add_argument(
+        "--seed", type=non_negative_int, metavar="N", help="random seed (overrides the scenario)"
+    )
     add_output_arguments(run)
     run.set_defaults(handler=_run)
 
@@ -81,8 +74,9 @@ def _run(args: argparse.Namespace) -> int:
     config = load_session_config(args.scenario).with_overrides(
         duration_s=args.duration, seed=args.seed
     )
+    logger = open_loggers(args, config)  # its own errors name the option
     try:
-        session = build_simulated_session(config, logger=open_loggers(args, config))
+        session = build_simulated_session(config, logger=logger)
     except CollabError as exc:
         # What the scenario names (robot, track, calibration) is checked here: say which scenario.
         raise CollabError(f"scenario {scenario_path(args.scenario)}: {exc}") from exc

@@ -398,13 +398,13 @@ def scenario_path(name_or_path: str | None) -> Path:
     if name_or_path is None:
         name_or_path = DEFAULT_SCENARIO
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
+    if candidate.suffix == ".toml" or candidate.is_file():
         if not candidate.is_file():
             state = "is not a file" if candidate.exists() else "does not exist"
             raise CollabError(f"scenario file {candidate} {state}")
         return candidate
     shipped = resources.files("collab.scenarios") / f"{name_or_path}.toml"
-    if not shipped.is_file():
+    if not shipped.is_file():  # a folder of that name (a recording, say) does not hide a scenario
         raise CollabError(
             f"no scenario named {name_or_path!r}; shipped: {', '.join(scenario_names())} "
             "(or give the path of a .toml file)"

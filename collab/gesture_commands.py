@@ -54,6 +54,8 @@ def run_enrol(args: argparse.Namespace) -> int:
     from perception.gestures import BUILT_IN
     from perception.skeleton import T_zup_kinect, read_skeleton_csv
 
+    if not args.name.strip():
+        raise CollabError("a gesture needs a name: collab gestures enrol NAME FILES...")
     if args.name in BUILT_IN:
         raise CollabError(f"{args.name!r} is a built-in gesture; built-in: {', '.join(BUILT_IN)}")
     if len(args.files) < 3:

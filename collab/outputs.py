@@ -50,6 +50,15 @@ def open_loggers(args: argparse.Namespace, config: SessionConfig) -> Logger | No
             raise CollabError(f"{what} {path}: folder {path.parent} does not exist")
     if args.record_depth and args.record is None:
         raise CollabError("--record-depth records depth into a recording: give --record DIR too")
+    if args.overwrite and args.record is None:
+        raise CollabError("--overwrite replaces a recording: give --record DIR too")
+    if args.record is not None:  # refused now, not by the recorder once the run has begun
+        from collab.recording import check_recording_folder
+
+        try:
+            check_recording_folder(args.record, overwrite=args.overwrite)
+        except CollabError as exc:
+            raise CollabError(f"--record: {exc}") from None
     if args.save is not None or args.spawn:
         from collab.viz import RerunLogger
 

@@ -322,8 +322,9 @@ class RecordingWriter:
         write_atomic(self.directory / SESSION_TOML, text.lstrip("\n").encode())
 
 
-def _prepare(directory: Path, *, overwrite: bool) -> None:
-    """Make `directory` an empty folder, removing a recording's files there if `overwrite`."""
+def check_recording_folder(directory: Path, *, overwrite: bool) -> tuple[list[Path], list[Path]]:
+    """Raise unless `directory` can take a recording: absent, empty, or (`overwrite`) holding
+    a recording's files and nothing else; returns its entries and depth frames."""
     if directory.exists() and not directory.is_dir():
         raise CollabError(f"{directory} is a file; a recording is a folder")
     entries = sorted(directory.iterdir()) if directory.exists() else []
@@ -331,7 +332,7 @@ def _prepare(directory: Path, *, overwrite: bool) -> None:
         names = ", ".join(p.name for p in entries[:5])
         raise CollabError(
             f"{directory} is not empty ({names}{', ...' if len(entries) > 5 else ''}); "
-            "record into a new or empty folder, or pass overwrite to replace a recording"
+            "record into a new or empty folder, or overwrite (--overwrite) the recording there"
         )
     known = {name for files in STREAM_FILES.values() for name in files} | {
         SESSION_TOML,
@@ -346,6 +347,12 @@ def _prepare(directory: Path, *, overwrite: bool) -> None:
             f"{directory}: will not overwrite, it holds files that are not a recording's: "
             + ", ".join(str(p.relative_to(directory)) for p in foreign[:5])
         )
+    return entries, depth_files
+
+
+def _prepare(directory: Path, *, overwrite: bool) -> None:
+    """Make `directory` an empty folder, removing a recording's files there if `overwrite`."""
+    entries, depth_files = check_recording_folder(directory, overwrite=overwrite)
     for path in depth_files:
         path.unlink()
     for path in entries:

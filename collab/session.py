@@ -24,7 +24,7 @@ from behaviours.percepts import Percepts
 from behaviours.physical import HandGuiding
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from behaviours.reflex import Reflex
-from collab.config import SessionConfig
+from collab.config import SessionConfig, WaypointConfig
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
 from collab.fusion import Command, Fusion, VoiceInput
@@ -474,6 +474,18 @@ def load_robot(model: str) -> RobotModel:
     )
 
 
+def _check_reachable(waypoints: Sequence[WaypointConfig], robot: RobotModel) -> None:
+    """A waypoint the arm cannot reach at any posture is a mistake in the scenario, not a task."""
+    origin, reach = robot.reach()
+    for w in waypoints:
+        far = float(np.linalg.norm(np.asarray(w.position_m) - origin))
+        if far > reach:
+            raise CollabError(
+                f"task waypoint {w.name} at {tuple(w.position_m)} m is {far:.2f} m from the "
+                f"robot's first joint; the arm reaches {reach:.2f} m at most"
+            )
+
+
 def build_simulated_session(
     config: SessionConfig, *, logger: Logger | None = None, replay: Recording | None = None
 ) -> Session:
@@ -508,6 +520,7 @@ def build_simulated_session(
             cell.camera = None  # the recording's frames instead
             camera = replay.camera()
         skeletons, audio = replayed.has_skeletons, replayed.has_audio
+    _check_reachable(config.task.waypoints, robot)
     task = PickAndPlace(
         waypoints=tuple(
             Waypoint(

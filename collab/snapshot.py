@@ -118,6 +118,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 def _run(args: argparse.Namespace) -> int:
     if not args.at > 0:
         raise CollabError(f"--at must be a positive time [s], got {args.at}")
+    if args.out.exists() and not args.out.is_dir():
+        raise CollabError(f"--out {args.out}: a file; give a folder for depth.png and cell.png")
     for path in snapshot(args.scenario, args.at, args.out):
         print(path)
     return 0

@@ -73,5 +73,4 @@ def histogram_svg(
 
 
 def write_svg(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)

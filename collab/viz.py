@@ -204,7 +204,7 @@ class RerunLogger:
         self.rec.send_recording_name(recording_name)
         sinks: list[rr.FileSink | rr.GrpcSink] = []
         if spawn:
-            rr.spawn(connect=False)
+            rr.spawn(connect=False, recording=self.rec)  # the viewer; the sink connects
             sinks.append(rr.GrpcSink())
         if save is not None:
             sinks.append(rr.FileSink(str(save)))

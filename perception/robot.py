@@ -8,6 +8,7 @@ velocity of the point in W, the angular rows the angular velocity in W.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -485,6 +486,18 @@ class RobotModel:
         """ddq = M(q)^-1 (tau - C(q, dq) dq - g(q)) [rad/s^2] (articulated body algorithm)."""
         self._check_q(q)
         return np.array(pin.aba(self._model, self._data, q, dq, tau))
+
+    def reach(self) -> tuple[FloatArray, float]:
+        """The first joint's origin in W [m] and how far from it the tool can be at most [m]:
+        the chain's joint-to-joint and last-joint-to-tool lengths, summed (an upper bound for
+        revolute joints: each length is the same at every posture)."""
+        q = np.zeros(self.nq)
+        pin.forwardKinematics(self._model, self._data, q)
+        pin.updateFramePlacement(self._model, self._data, self._tool_id)
+        origins = [np.array(self._data.oMi[j].translation) for j in range(1, self.nq + 1)]
+        origins.append(np.array(self._data.oMf[self._tool_id].translation))
+        lengths = [float(np.linalg.norm(b - a)) for a, b in itertools.pairwise(origins)]
+        return origins[0], sum(lengths)
 
     def total_mass(self) -> float:
         """[kg] of every body of the URDF, the fixed base included."""

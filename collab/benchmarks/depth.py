@@ -28,18 +28,24 @@ from functools import partial
 
 import numpy as np
 
+from collab.arguments import non_negative_int, positive_int
+
 NAME = "depth"
 HELP = "benchmark depth-space distances: fast, reference and a k-d tree pipeline"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--frames", type=int, default=60, metavar="N", help="frames timed (default 60)"
+        "--frames", type=positive_int, default=60, metavar="N", help="frames timed (default 60)"
     )
     parser.add_argument(
-        "--reference-frames", type=int, default=3, metavar="N", help="frames for the slow reference"
+        "--reference-frames",
+        type=positive_int,
+        default=3,
+        metavar="N",
+        help="frames for the slow reference",
     )
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 

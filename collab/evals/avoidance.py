@@ -74,7 +74,10 @@ def evaluate(
         tool_trajectory,
         track_scenario,
     )
+    from perception.skeleton import read_skeleton_csv
 
+    for path in tracks:  # read now: a bad file is an error before minutes of other scenarios
+        read_skeleton_csv(path)
     base = base_config()
     suite = scenarios(tool_trajectory(base), base) + [
         track_scenario(path, base, name=f"user_{path.name}") for path in tracks

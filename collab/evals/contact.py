@@ -17,6 +17,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from collab.arguments import non_negative_int, seconds
+
 NAME = "contact"
 HELP = "contact detection, isolation and force estimation against simulated ground truth"
 
@@ -31,41 +33,21 @@ FREE_MOTION_ARMS = 5
 KDL_REPEATS = 5
 
 
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return value
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument(
-        "--seed", type=_non_negative_int, default=0, metavar="N", help="base seed (default 0)"
+        "--seed", type=non_negative_int, default=0, metavar="N", help="base seed (default 0)"
     )
     parser.add_argument(
         "--contacts",
-        type=_non_negative_int,
+        type=non_negative_int,
         default=30,
         metavar="N",
         help="number of seeded contacts (default 30)",
     )
     parser.add_argument(
         "--free-motion",
-        type=_seconds,
+        type=seconds,
         default=600.0,
         metavar="S",
         help=f"simulated seconds of free motion, over {FREE_MOTION_ARMS} arms (default 600)",

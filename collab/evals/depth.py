@@ -18,6 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from collab.arguments import non_negative_int, positive_int
+from perception.errors import CollabError
+
 NAME = "depth"
 HELP = "depth-space distances against the true distances (conservative?)"
 
@@ -26,9 +29,13 @@ FloatArray = np.ndarray
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--sweep", type=int, default=300, metavar="N", help="hand positions around the tool"
+        "--sweep",
+        type=positive_int,
+        default=300,
+        metavar="N",
+        help="hand positions around the tool",
     )
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--plot", type=Path, metavar="FILE.svg", help="write the error histogram")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
@@ -200,6 +207,8 @@ def summarise(cases: Cases) -> dict[str, object]:
 def run(args: argparse.Namespace) -> int:
     from collab.svg import histogram_svg, write_svg
 
+    if args.plot is not None and not args.plot.parent.is_dir():
+        raise CollabError(f"--plot {args.plot}: folder {args.plot.parent} does not exist")
     scenario = scenario_cases(args.seed)
     sweep = sweep_cases(args.sweep, args.seed)
     result = {"default_scenario": summarise(scenario), "hand_sweep": summarise(sweep)}

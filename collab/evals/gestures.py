@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from collab.arguments import seconds
 from perception.errors import CollabError
 
 NAME = "gestures"
@@ -46,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--tolerance-s",
-        type=float,
+        type=seconds,
         default=DEFAULT_TOLERANCE_S,
         metavar="S",
         help=f"a detection matches an action point within this [s] ({DEFAULT_TOLERANCE_S})",

@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from collab.arguments import non_negative_int, positive_int
+
 NAME = "speech"
 HELP = "voice commands: recall per intent, false accepts, latency, real-time factor"
 
@@ -55,12 +57,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--noise", type=Path, metavar="FILE", help="noise WAV (default: DIR/_background_noise_/)"
     )
     parser.add_argument(
-        "--per-label", type=int, metavar="N", help="at most N clips per label (a seeded sample)"
+        "--per-label",
+        type=positive_int,
+        metavar="N",
+        help="at most N clips per label (a seeded sample)",
     )
     parser.add_argument(
         "--split", metavar="NAME", help="only the clips named under NAME in DIR/splits.toml"
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of sampling and noise (0)")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="seed of sampling and noise (0)"
+    )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
 
 

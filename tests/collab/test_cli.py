@@ -140,6 +140,11 @@ BAD_SCENARIOS = {
         "[collaboration]\ncontact_calibration = 'calibration.toml'",
         "calibration.toml: format = 2 is not supported",
     ),
+    "unreachable_waypoint": (
+        "[[task.waypoints]]\nname = 'far'\nposition_m = [5.0, 5.0, 5.0]",
+        r"task waypoint far at \(5.0, 5.0, 5.0\) m is 8.66 m from the robot's first joint; "
+        r"the arm reaches 1.28 m at most",
+    ),
 }
 
 
@@ -171,3 +176,75 @@ def test_the_console_command_exits_2_with_one_line(case: str, tmp_path: Path) ->
     result = collab("run", "bad.toml", "--quiet", cwd=tmp_path)
     assert result.returncode == 2
     assert result.stderr.startswith("collab: error: ") and result.stderr.count("\n") == 1
+
+
+BAD_ARGUMENTS = {  # each refused in one line before any work, with what would be right
+    "negative seed, run": (["run", "--seed", "-1"], "--seed: expected a number >= 0"),
+    "negative seed, speech": (["eval", "speech", ".", "--seed", "-1"], "expected a number >= 0"),
+    "negative seed, bench": (["bench", "depth", "--seed", "-1"], "expected a number >= 0"),
+    "negative seed, calibrate": (
+        ["calibrate", "contact", "--first-seed", "-1"],
+        "--first-seed: expected a number >= 0",
+    ),
+    "no frames": (["bench", "depth", "--frames", "0"], "--frames: expected a number >= 1"),
+    "no sweep": (["eval", "depth", "--sweep", "0"], "--sweep: expected a number >= 1"),
+    "no tolerance": (["eval", "gestures", ".", "--tolerance-s", "0"], "positive number of"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_ARGUMENTS))
+def test_a_bad_number_is_a_usage_error(case: str, capsys: pytest.CaptureFixture[str]) -> None:
+    argv, message = BAD_ARGUMENTS[case]
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_a_record_folder_is_checked_before_the_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Not after the session began (it used to run in `fault` and exit 0, the old files kept)."""
+    folder = tmp_path / "rec"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("mine")
+    run = ["run", "stop_and_resume", "--quiet", "--duration", "0.1", "--record", str(folder)]
+    assert main(run) == 2
+    assert "--record: " in (err := capsys.readouterr().err) and "--overwrite" in err
+    assert main([*run, "--overwrite"]) == 2  # not a recording's file: never removed
+    assert "not a recording's: notes.txt" in capsys.readouterr().err
+    assert (folder / "notes.txt").read_text() == "mine"
+    assert main(["run", "--overwrite", "--duration", "0.1"]) == 2
+    assert "--overwrite replaces a recording: give --record DIR too" in capsys.readouterr().err
+
+
+def test_an_output_error_names_the_option_not_the_scenario(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", "--duration", "0.1", "--save", str(tmp_path / "no" / "x.rrd")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("collab: error: --save ") and "scenario" not in err
+
+
+def test_a_folder_named_like_a_scenario_does_not_hide_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`collab run stop_and_resume --record stop_and_resume` leaves such a folder behind."""
+    from collab.config import scenario_path
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "stop_and_resume").mkdir()
+    assert scenario_path("stop_and_resume").name == "stop_and_resume.toml"
+    assert scenario_path("stop_and_resume").parent != tmp_path
+
+
+def test_outputs_of_the_other_commands_are_checked_first(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Before minutes of work, and without making folders nobody asked for."""
+    (tmp_path / "file").write_text("")
+    assert main(["snapshot", "--at", "1", "--out", str(tmp_path / "file")]) == 2
+    assert "--out " in capsys.readouterr().err
+    assert main(["eval", "depth", "--plot", str(tmp_path / "no" / "e.svg")]) == 2
+    assert "does not exist" in capsys.readouterr().err and not (tmp_path / "no").exists()
+    assert main(["eval", "avoidance", "--tracks", str(tmp_path / "no.csv")]) == 2
+    assert "no.csv: No such file" in capsys.readouterr().err

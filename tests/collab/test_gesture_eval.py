@@ -127,6 +127,8 @@ def test_enrol_writes_a_template_file_the_recognizer_reads(
     assert main(["gestures", "enrol", "stop", *files, "--out", str(out)]) == 2
     assert "'stop' is a built-in gesture" in capsys.readouterr().err
     assert main(["gestures", "enrol", "x", *files[:2], "--out", str(out)]) == 2
+    assert main(["gestures", "enrol", " ", *files, "--out", str(out)]) == 2
+    assert "a gesture needs a name" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(

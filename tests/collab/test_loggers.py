@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import errno
+from pathlib import Path
 
 import pytest
 
@@ -87,3 +88,24 @@ def test_the_session_turns_a_dropped_logger_into_a_fault_it_never_resumes_from()
     assert [m["mode"] for m in summary.modes] == ["coexistence", "stopped", "fault"]
     assert [r["event"] for r in summary.refused] == ["resume"]
     assert any(level == "ERROR" and "fault: logger" in text for _, level, text in good.lines)
+
+
+def test_spawn_opens_the_viewer_for_the_session_recording(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """`rr.spawn` without the recording is skipped ("Rerun is disabled"): the viewer never came.
+    The viewer is a device here (no display): spawning it and its sink are stood in for."""
+    import rerun as rr
+    from rerun.sinks import is_recording_enabled
+
+    from collab.config import VizConfig
+    from collab.viz import RerunLogger
+
+    spawned: list[dict[str, object]] = []
+    monkeypatch.setattr(rr, "spawn", lambda **kwargs: spawned.append(kwargs))
+    monkeypatch.setattr(rr, "GrpcSink", lambda: rr.FileSink(str(tmp_path / "viewer.rrd")))
+    logger = RerunLogger(config=VizConfig(), control_period_s=0.001, spawn=True)
+    logger.close()
+    [call] = spawned
+    assert call["recording"] is logger.rec and call["connect"] is False
+    assert is_recording_enabled(logger.rec)  # what rr.spawn checks

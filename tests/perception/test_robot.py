@@ -213,3 +213,17 @@ def test_link_jacobian_agrees_with_the_point_jacobian_at_the_origin(robot: Robot
     np.testing.assert_allclose(J[:3], robot.point_jacobian(q, "link_4", np.zeros(3)), atol=1e-12)
     np.testing.assert_allclose(J[:, 4:], 0.0, atol=1e-12)  # joints 5-7 do not move link 4
     np.testing.assert_allclose(robot.link_jacobian(q, "tool"), robot.tool_jacobian(q), atol=1e-12)
+
+
+def test_the_reach_bounds_every_posture_and_the_stretched_arm_meets_it(robot: RobotModel) -> None:
+    origin, reach = robot.reach()
+    rng = np.random.default_rng(0)
+    far = [
+        float(
+            np.linalg.norm(robot.tool_pose(rng.uniform(robot.q_min, robot.q_max))[:3, 3] - origin)
+        )
+        for _ in range(500)
+    ]
+    assert max(far) <= reach
+    stretched = float(np.linalg.norm(robot.tool_pose(np.zeros(robot.nq))[:3, 3] - origin))
+    assert stretched == pytest.approx(reach, abs=1e-9)  # the LWR stands straight up at q = 0
