@@ -6,6 +6,8 @@ frame of the default scenario and (b) a sweep of hand positions around the tool.
 when the person's nearest point to the control point is visible to the camera (the ideal image
 shows the person there, at that depth). The depth-space distance must be conservative: never
 larger than the true distance by more than the sensor allows, 3 sigma(z) + 2 pixels at depth z.
+A visible point inside the self-filter's grown robot (the person touching a link) is the robot's
+by design: such cases are counted apart, with their violations.
 """
 
 from __future__ import annotations
@@ -45,6 +47,20 @@ class Cases:
     error: list[float] = field(default_factory=list)  # [m] depth space - true, visible cases
     tolerance: list[float] = field(default_factory=list)  # [m] what the noise allows
     hidden: int = 0  # cases whose nearest point the camera cannot see
+    # [m] (error, tolerance) of the cases inside the self-filter's grown robot (touching a link)
+    self_filtered: list[tuple[float, float]] = field(default_factory=list)
+
+
+def signed_distance(point: FloatArray, capsules: FloatArray) -> float:
+    """[m] from `point` to the nearest capsule's surface (negative inside), capsules (n, 7)."""
+    a, b, r = capsules[:, 0:3], capsules[:, 3:6], capsules[:, 6]
+    ab = b - a
+    s = np.clip(
+        np.einsum("ij,ij->i", point - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18),
+        0,
+        1,
+    )
+    return float(np.min(np.linalg.norm(point - (a + s[:, None] * ab), axis=1) - r))
 
 
 def nearest_body_point(point: FloatArray, capsules: FloatArray) -> FloatArray:
@@ -73,8 +89,10 @@ def collect(
     ideal: FloatArray,
     labels: np.ndarray,
     rho: float,
+    robot_grown: FloatArray,
 ) -> None:
-    """Add the cases of one frame."""
+    """Add the cases of one frame; `robot_grown` (n, 7) the self-filter's grown capsules: a
+    person's point inside them is the robot's by design (touching it, or within the margin)."""
     from collab.sim.scene import PERSON
     from perception.background import kinect_sigma
     from perception.camera import Camera
@@ -98,6 +116,9 @@ def collect(
         if not visible:
             cases.hidden += 1
             continue
+        if signed_distance(nearest, robot_grown) < 0:
+            cases.self_filtered.append((float(percept.distance[i] - true), tolerance))
+            continue
         cases.error.append(float(percept.distance[i] - true))
         cases.tolerance.append(tolerance)
 
@@ -118,6 +139,8 @@ def scenario_cases(seed: int) -> Cases:
                 return
             assert cell.camera is not None
             q = record.observation.joints.q
+            depth = self.session.perception.depth_perception
+            assert depth is not None
             collect(
                 cases,
                 percept=percept,
@@ -128,6 +151,7 @@ def scenario_cases(seed: int) -> Cases:
                 ideal=cell.camera.ideal,
                 labels=cell.camera.labels,
                 rho=self.session.config.perception.rho_m,
+                robot_grown=depth.self_filter.grown_capsules(q),
             )
 
     config = load_session_config("coexistence").with_overrides(seed=seed)
@@ -180,6 +204,7 @@ def sweep_cases(n: int, seed: int) -> Cases:
             ideal=sensor.ideal,
             labels=sensor.labels,
             rho=perception.config.space.rho_m,
+            robot_grown=perception.self_filter.grown_capsules(scene.q),
         )
     return cases
 
@@ -191,6 +216,10 @@ def summarise(cases: Cases) -> dict[str, object]:
     return {
         "cases": len(error),
         "hidden_cases": cases.hidden,
+        # visible, but inside the self-filter's grown robot (touching a link): masked by design
+        "self_filtered_cases": len(cases.self_filtered),
+        "self_filtered_violations": sum(e > t for e, t in cases.self_filtered),
+        "self_filtered_max_error_m": max((e for e, _ in cases.self_filtered), default=None),
         "conservative_fraction": float(np.mean(~over)) if len(error) else math.nan,
         "violations": int(over.sum()),
         "missed": int((~finite).sum()),  # visible person within rho, nothing seen
@@ -230,15 +259,19 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(result, indent=2))
         return 0
     print(
-        f"{'':22} {'cases':>6} {'hidden':>7} {'conservative':>13} {'missed':>7} "
+        f"{'':22} {'cases':>6} {'hidden':>7} {'in robot':>9} {'conservative':>13} {'missed':>7} "
         f"{'p5':>8} {'p50':>8} {'p95':>8}  [m]"
     )
     for name, r in result.items():
         e = r["error_m"]
         assert isinstance(e, dict)
         print(
-            f"{name:22} {r['cases']:6d} {r['hidden_cases']:7d} "
+            f"{name:22} {r['cases']:6d} {r['hidden_cases']:7d} {r['self_filtered_cases']:9d} "
             f"{r['conservative_fraction']:13.1%} {r['missed']:7d} "
             f"{e['p5']:8.3f} {e['p50']:8.3f} {e['p95']:8.3f}"
         )
+    print(
+        "in robot: the person's nearest point inside the self-filter's grown robot (touching a "
+        "link): the robot's pixels by design, not counted"
+    )
     return 0
