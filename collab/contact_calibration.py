@@ -66,7 +66,11 @@ class CalibrationSettings:
 
 
 def default_calibration_path(model: str = "lwr4") -> Path:
-    """The calibration shipped beside a robot model: perception/models/<model>_contact.toml."""
+    """The calibration beside a robot model: perception/models/<model>_contact.toml for a shipped
+    one, <stem>_contact.toml beside a body description file (`mine.toml`: `mine_contact.toml`)."""
+    path = Path(model)
+    if path.suffix == ".toml":
+        return path.with_name(f"{path.stem}_contact.toml")
     return MODELS_DIR / f"{model}_contact.toml"
 
 

@@ -73,8 +73,17 @@ class Recording:
     def open(directory: Path) -> Recording:
         """Read a recording; a CollabError names the file, the line and what would be valid."""
         directory = Path(directory)
+        if directory.is_file():
+            raise CollabError(f"{directory}: a file; a recording is a folder ({_LAYOUT})")
         if not directory.is_dir():
             raise CollabError(f"{directory}: no such folder; a recording is a folder ({_LAYOUT})")
+        try:
+            return Recording._open(directory)
+        except PermissionError as exc:  # a folder we may not list or enter
+            raise CollabError(f"{exc.filename or directory}: permission denied") from None
+
+    @staticmethod
+    def _open(directory: Path) -> Recording:
         notes: list[str] = []
         config, info = _read_session_toml(directory)
         summary = _read_summary(directory)
@@ -109,7 +118,7 @@ class Recording:
         if summary is not None:
             _check_counts(recording, summary)
         for note in notes:
-            warnings_module.warn(note, RecordingWarning, stacklevel=2)
+            warnings_module.warn(note, RecordingWarning, stacklevel=3)  # the caller of open
         return recording
 
     def camera(self) -> Camera | None:
@@ -209,6 +218,12 @@ def _read_camera(info: dict[str, Any], directory: Path) -> Camera | None:
     T = np.asarray(table.get("T_world_camera", np.eye(4).tolist()), dtype=object)
     if T.shape != (4, 4) or not all(isinstance(v, int | float) for v in T.ravel()):
         raise CollabError(f"{where}: T_world_camera must be 4 rows of 4 numbers")
+    for key in sorted(set(table) - {"T_world_camera"}):
+        value, whole = table[key], key in ("width", "height")
+        kinds = (int,) if whole else (int, float)
+        if isinstance(value, bool) or not isinstance(value, kinds):
+            what = "a whole number of pixels" if whole else "a number"
+            raise CollabError(f"{where}: {key} must be {what}, got {value!r}")
     try:
         intrinsics = Intrinsics(**{k: v for k, v in table.items() if k != "T_world_camera"})
     except (TypeError, ValueError) as exc:

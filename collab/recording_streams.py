@@ -30,6 +30,7 @@ from collab.recording_files import (
 from collab.wav_stream import read_wav_pcm16
 from perception.errors import CollabError
 from perception.skeleton import Skeleton
+from speech.audio import CHUNK_SAMPLES
 
 FloatArray = np.ndarray
 IntArray = np.ndarray
@@ -51,6 +52,8 @@ class AudioTrack:
 
     def chunks(self) -> list[tuple[float, IntArray]]:
         """(t [s], samples) of each chunk, as the session was handed them."""
+        if len(self.chunk_start) == 0:
+            return []
         ends = [*self.chunk_start[1:].tolist(), len(self.samples)]
         return [
             (float(t), self.samples[start:end])
@@ -120,8 +123,9 @@ def read_audio(directory: Path, notes: list[str], complete: bool) -> AudioTrack 
         else np.zeros(0, dtype=np.int16)
     )
     if not index_path.exists():
-        # a recording made by hand may leave the chunks out: one chunk from t = 0
-        chunk_t, chunk_start = ([0.0], [0]) if len(samples) else ([], [])
+        # a recording made by hand may leave the chunks out: 20 ms chunks from t = 0
+        chunk_start = list(range(0, len(samples), CHUNK_SAMPLES))
+        chunk_t = [start / AUDIO_RATE_HZ for start in chunk_start]
     else:
         rows = read_csv(index_path, AUDIO_COLUMNS, notes)
         chunks: list[tuple[float, int, int]] = []  # t [s], first sample, samples

@@ -12,11 +12,13 @@ import argparse
 import dataclasses
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from collab.outputs import add_output_arguments, open_loggers, report
 from perception.errors import CollabError
+from speech.audio import CHUNK_S
 
 if TYPE_CHECKING:
     from collab.config import SessionConfig
@@ -43,7 +45,27 @@ def replay_config(recording: Recording) -> SessionConfig:
             )
         human = dataclasses.replace(config.human, track=str(track))
         config = dataclasses.replace(config, human=human)
+    recorded = recorded_duration_s(recording, config.period_s)
+    if recorded is not None and recorded < config.duration_s:
+        config = dataclasses.replace(config, duration_s=recorded)
     return config
+
+
+def recorded_duration_s(recording: Recording, period_s: float) -> float | None:
+    """[s] how long the recorded session ran: its summary's `sim_time_s` (a run stopped by a
+    signal ends before its scenario's duration), else, for a recording cut short or made by hand,
+    the end of its last recorded input; None when it holds neither."""
+    session = (recording.summary or {}).get("session")
+    if isinstance(session, dict):
+        t = session.get("sim_time_s")
+        if isinstance(t, int | float) and not isinstance(t, bool) and t > 0:
+            return float(t)
+    ends = [(tick + 1) * period_s for tick, _ in recording.skeletons[-1:]]
+    ends += [(tick + 1) * period_s for tick in recording.depth_ticks[-1:]]
+    if recording.audio is not None and len(recording.audio.chunk_t):
+        ends.append(float(recording.audio.chunk_t[-1]) + CHUNK_S)
+    ends += [entry.t + period_s for entry in recording.timeline[-1:]]
+    return max(ends) if ends else None
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -64,15 +86,17 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 def _replay(args: argparse.Namespace) -> int:
     from collab.progress import ProgressBar
-    from collab.recording import Recording, compare_timelines, load_timeline
+    from collab.recording import Recording, RecordingWarning, compare_timelines, load_timeline
     from collab.session import build_simulated_session
     from collab.stopping import exit_code, stop_on_signals
 
     if args.record is not None and args.record.resolve() == args.directory.resolve():
         raise CollabError("--record DIR must not be the recording being replayed")
-    recording = Recording.open(args.directory)
+    with warnings.catch_warnings():  # printed below, once, as the command line's own
+        warnings.simplefilter("ignore", RecordingWarning)
+        recording = Recording.open(args.directory)
     for warning in recording.warnings:
-        print(f"collab: warning: {args.directory}: {warning}", file=sys.stderr)
+        print(f"collab: warning: {warning}", file=sys.stderr)  # each names its file
     config = replay_config(recording)
     with tempfile.TemporaryDirectory(prefix="collab-replay-") as scratch:
         if args.record is None:  # the replay's own timeline, to compare
@@ -80,12 +104,21 @@ def _replay(args: argparse.Namespace) -> int:
             shown = None
         else:
             shown = args.record
-        session = build_simulated_session(
-            config, logger=open_loggers(args, config), replay=recording
-        )
+        logger = open_loggers(args, config)
+        try:
+            session = build_simulated_session(config, logger=logger, replay=recording)
+        except CollabError as exc:  # what the recorded scenario names: say which file
+            raise CollabError(f"{recording.directory / 'session.toml'}: {exc}") from exc
         label = f"replay {config.name} {config.duration_s:g} s"
         with stop_on_signals(session) as received:
             summary = session.run(progress=None if args.quiet else ProgressBar(label))
+        unreadable = getattr(session.source, "unreadable", [])  # the ReplaySource's
+        for reason in unreadable[:5]:
+            print(f"collab: warning: a depth frame was unreadable, replayed as none: {reason}",
+                  file=sys.stderr)  # fmt: skip
+        if len(unreadable) > 5:
+            print(f"collab: warning: {len(unreadable) - 5} more depth frames unreadable",
+                  file=sys.stderr)  # fmt: skip
         report(
             argparse.Namespace(**{**vars(args), "record": shown}),
             f"replay of {args.directory}",

@@ -18,6 +18,8 @@ from behaviours.command import JointReference
 from collab.recording import Recording
 from collab.sim.cell import SimulatedCell
 from collab.sources import Observation
+from perception.camera import DepthFrame
+from perception.errors import CollabError
 from speech.audio import CHUNK_SAMPLES, AudioChunk
 
 
@@ -33,6 +35,7 @@ class ReplaySource:
         audio = recording.audio
         self._chunks = [] if audio is None else audio.chunks()
         self._next_chunk = 0
+        self.unreadable: list[str] = []  # depth frames that could not be read, and why
 
     @property
     def has_skeletons(self) -> bool:
@@ -46,13 +49,22 @@ class ReplaySource:
         observation = self.cell.read(tick, t)
         depth = observation.depth
         if self.recorded_depth:
-            depth = self.recording.depth_frame(tick) if tick in self._depth_ticks else None
+            depth = self._depth(tick) if tick in self._depth_ticks else None
         return dataclasses.replace(
             observation,
             depth=depth,
             skeleton=self._skeletons.get(tick),
             audio=self._audio(t),
         )
+
+    def _depth(self, tick: int) -> DepthFrame | None:
+        """The recorded frame; a damaged one is a frame that never came (the depth watchdog
+        sees the camera fall silent, as it would on the robot), its reason kept."""
+        try:
+            return self.recording.depth_frame(tick)
+        except CollabError as exc:
+            self.unreadable.append(str(exc))
+            return None
 
     def command(self, reference: JointReference) -> None:
         self.cell.command(reference)

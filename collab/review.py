@@ -166,7 +166,8 @@ def build_timeline(recording: Recording, *, path: str) -> Timeline:
         initial = _initial_mode(recording.series.get(MODE_SERIES))
         if initial is not None:
             visits.append((initial, 0.0, "start", ""))
-    ends = [t for _, t, _, _ in visits[1:]] + [max(duration, visits[-1][1] if visits else 0.0)]
+    # no transition and no mode plot (a run killed early): no mode is known
+    ends = [t for _, t, _, _ in visits[1:]] + ([max(duration, visits[-1][1])] if visits else [])
     modes = tuple(
         ModeVisit(mode=mode, t=t, cause=cause, read=read, duration_s=end - t)
         for (mode, t, cause, read), end in zip(visits, ends, strict=True)

@@ -467,9 +467,11 @@ def load_robot(model: str) -> RobotModel:
     path = Path(model)
     if path.is_file():
         return RobotModel.load(path)
-    shipped_names = sorted(p.stem for p in MODELS_DIR.glob("*.toml"))
+    shipped_names = sorted(
+        p.stem for p in MODELS_DIR.glob("*.toml") if not p.stem.endswith("_contact")
+    )
     raise CollabError(
-        f"robot model {model!r} is neither a shipped model ({', '.join(shipped_names)}) "
+        f"[robot] model {model!r} is neither a shipped model ({', '.join(shipped_names)}) "
         "nor a body description file (.toml)"
     )
 

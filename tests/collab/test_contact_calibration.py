@@ -93,3 +93,9 @@ def test_bad_settings_are_refused() -> None:
         CalibrationSettings(margin=0.5)
     with pytest.raises(CollabError, match="at least one arm"):
         CalibrationSettings(seeds=())
+
+
+def test_a_robot_of_its_own_takes_the_calibration_beside_its_body_file(tmp_path: Path) -> None:
+    assert default_calibration_path("lwr4").name == "lwr4_contact.toml"
+    assert load_contact_calibration(default_calibration_path("lwr4")).robot == "lwr4"
+    assert default_calibration_path(str(tmp_path / "mine.toml")) == tmp_path / "mine_contact.toml"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import runpy
+import shutil
 import signal
 import subprocess
 import sys
@@ -481,3 +482,58 @@ def test_a_depth_tick_not_recorded_is_an_error_listing_the_recorded_ones(tmp_pat
     rec = Recording.open(tmp_path / "rec")
     with pytest.raises(CollabError, match=r"no depth image at tick 150 \(ticks: 100..200\)"):
         rec.depth(150)
+
+
+def test_a_hand_made_wav_without_chunks_is_cut_into_20_ms_chunks(tmp_path: Path) -> None:
+    """As the session hears a microphone (one chunk of the whole WAV could not be replayed)."""
+    rec_dir = tmp_path / "mine"
+    rec_dir.mkdir()
+    (rec_dir / "session.toml").write_text('name = "mine"\n\n[recording]\nformat = 1\n')
+    samples = np.concatenate([audio_at(0), audio_at(20), audio_at(40), audio_at(60)[:160]])
+    with wave.open(str(rec_dir / "audio.wav"), "wb") as wav:
+        wav.setnchannels(1)
+        wav.setsampwidth(2)
+        wav.setframerate(16000)
+        wav.writeframes(samples.tobytes())
+    rec = Recording.open(rec_dir)
+    assert rec.audio is not None
+    chunks = rec.audio.chunks()
+    assert [t for t, _ in chunks] == [0.0, 0.02, 0.04, 0.06]
+    assert [len(c) for _, c in chunks] == [320, 320, 320, 160]
+    assert np.array_equal(np.concatenate([c for _, c in chunks]), samples)
+
+
+def test_audio_whose_wav_never_appeared_is_an_empty_stream(tmp_path: Path) -> None:
+    """Cut short before the WAV was written: the chunks listed hold nothing, with a warning."""
+    writer = new_writer(tmp_path / "rec")
+    writer.audio(0.0, audio_at(0))
+    writer.flush()  # what a crash now would leave, less the WAV
+    shutil.copytree(tmp_path / "rec", tmp_path / "cut", ignore=shutil.ignore_patterns("*.wav"))
+    writer.close()
+    with pytest.warns(RecordingWarning) as caught:
+        rec = Recording.open(tmp_path / "cut")
+    messages = [str(w.message) for w in caught]
+    assert any("the audio stream started but wrote nothing" in m for m in messages)
+    assert any("audio.csv places 320 samples, audio.wav holds 0" in m for m in messages)
+    assert rec.audio is not None and rec.audio.chunks() == []
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("width", '"640"', r"\[recording.camera\]: width must be a whole number of pixels"),
+        ("fx", "true", r"\[recording.camera\]: fx must be a number, got True"),
+    ],
+)
+def test_a_camera_value_of_the_wrong_type_names_its_key(
+    tmp_path: Path, key: str, value: str, message: str
+) -> None:
+    new_writer(tmp_path / "rec").close()
+    toml = tmp_path / "rec" / "session.toml"
+    head, camera = toml.read_text().split("[recording.camera]\n")
+    lines = [
+        f"{key} = {value}" if line.startswith(f"{key} = ") else line for line in camera.split("\n")
+    ]
+    toml.write_text(head + "[recording.camera]\n" + "\n".join(lines))
+    with pytest.raises(CollabError, match=message):
+        Recording.open(tmp_path / "rec")

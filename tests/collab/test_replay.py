@@ -107,3 +107,29 @@ def test_each_shipped_recording_replays_to_its_timeline(
     assert "mode" in kinds and "voice" in kinds
     assert main(["replay", str(RECORDINGS / name), "--quiet"]) == 0
     assert "timeline reproduced" in capsys.readouterr().out
+
+
+def test_a_run_stopped_early_replays_as_long_as_it_ran(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A signal ends a run before its scenario's duration (the recording is complete): the replay
+    runs the recorded time, not the scenario's, whose inputs would stop and fault the session."""
+    from collab.recorder import SessionRecorder
+
+    config = load_session_config("interruptions").with_overrides(duration_s=12.0)
+    folder = tmp_path / "stopped"
+    session = build_simulated_session(config, logger=SessionRecorder(folder, config=config))
+
+    def stop_halfway(done: float) -> None:  # as a signal handler asks the session to stop
+        if done >= 0.5:
+            session.request_stop("SIGINT")
+
+    session.run(progress=stop_halfway)
+    recording = Recording.open(folder)
+    assert recording.complete and recording.summary is not None
+    ran = recording.summary["session"]["sim_time_s"]
+    assert 5.0 < ran < 7.0
+    assert replay_config(recording).duration_s == ran
+    assert main(["replay", str(folder), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert f"{ran:.1f} s simulated" in out and "timeline reproduced" in out and "fault" not in out

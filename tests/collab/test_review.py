@@ -303,3 +303,20 @@ def test_the_command_line_does_not_import_rerun_until_a_file_is_read() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
     )
     assert result.stdout.split() == ["False", "False"]
+
+
+def test_a_recording_cut_before_any_mode_was_logged_has_no_modes(tmp_path: Path) -> None:
+    """A run killed in its first seconds leaves events but no transition and no mode plot."""
+    path = tmp_path / "killed.rrd"
+    rec = rr.RecordingStream("collab")
+    rec.save(str(path))
+    rec.set_time("time", duration=1.5)
+    rec.set_time("tick", sequence=1500)
+    rec.log("events", rr.TextLog("task: reached above_pick"))
+    rec.flush()
+    rec.disconnect()
+    timeline = read_timeline(path)
+    assert timeline.modes == () and [e.text for e in timeline.entries] == [
+        "task: reached above_pick"
+    ]
+    assert "task: reached above_pick" in format_timeline(timeline)
