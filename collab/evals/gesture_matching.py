@@ -47,10 +47,10 @@ class ClassCounts:
 
     @property
     def f1(self) -> float | None:
-        p, r = self.precision, self.recall
-        if p is None or r is None:
-            return None
-        return 2 * p * r / (p + r) if p + r > 0 else 0.0
+        """2 TP / (2 TP + FP + FN): 0 for a class never detected, or only falsely; None for one
+        with neither labels nor detections."""
+        counted = 2 * self.true_positives + self.false_positives + self.false_negatives
+        return 2 * self.true_positives / counted if counted else None
 
     @property
     def latency_ms_median(self) -> float | None:

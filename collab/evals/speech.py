@@ -1,7 +1,8 @@
 """`collab eval speech DIR`: recall, false accepts, latency and speed on a folder of labelled WAVs.
 
-DIR has one folder per spoken label with WAV files in it (the Speech Commands layout); folders
-starting with `_` or `.` are skipped (`_background_noise_` holds noise files). A label that is a
+DIR has one folder per spoken label with WAV files in it (the Speech Commands layout);
+`_background_noise_` (noise files) and folders starting with `.` are skipped, while `_unknown_`
+and `_silence_` of the Speech Commands test set are labels like any other. A label that is a
 phrase of the vocabulary (`_` or `-` for spaces) expects its intent; any other label expects no
 intent. Each clip is streamed through one recognizer in 20 ms chunks, as one continuous stream,
 with 0.3 s of room tone before and 0.6 s after it, so that the endpointer ends the utterance by
@@ -37,6 +38,7 @@ HELP = "voice commands: recall per intent, false accepts, latency, real-time fac
 LEAD_S = 0.3  # [s] room tone before each clip
 TAIL_S = 0.6  # [s] room tone after each clip (more than the endpointer's hangover)
 ROOM_TONE_RMS = 10.0  # [int16 LSB] about -70 dBFS
+NOISE_FOLDER = "_background_noise_"  # noise files, not clips (Speech Commands)
 END_FRAME_S = 0.01  # [s] frames of the offline end of speech
 END_RANGE_DB = 40.0  # [dB] the end of speech: the last frame within this of the loudest
 
@@ -141,7 +143,7 @@ def _clips(
         raise CollabError(f"--per-label {per_label}: must be at least 1")
     out: dict[str, list[Path]] = {}
     for folder in sorted(p for p in root.iterdir() if p.is_dir()):
-        if folder.name.startswith(("_", ".")):
+        if folder.name.startswith(".") or folder.name == NOISE_FOLDER:
             continue
         wavs = sorted(
             p
@@ -163,7 +165,7 @@ def _noise(args: argparse.Namespace) -> Any:
 
     if args.noise is not None:
         return read_wav(args.noise)
-    folder = args.dir / "_background_noise_"
+    folder = args.dir / NOISE_FOLDER
     files = sorted(folder.glob("*.wav")) if folder.is_dir() else []
     if not files:
         raise CollabError(f"--snr needs noise: give --noise FILE or put WAVs in {folder}")

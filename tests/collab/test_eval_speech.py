@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import wave
 from pathlib import Path
 
 import numpy as np
@@ -96,3 +97,25 @@ def test_the_end_of_speech_is_found_in_the_clip_itself() -> None:
         padded = np.round(np.concatenate([pad, clip, pad])).astype(np.int16)
         assert speech_end_s(padded) == pytest.approx(0.5 + len(clip) / 16000, abs=0.011)
     assert speech_end_s(np.zeros(16000, dtype=np.int16)) == 0.0
+
+
+def test_unknown_and_silence_folders_are_labels_and_the_noise_folder_is_not(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The Speech Commands test set keeps its negatives in `_unknown_` and `_silence_`."""
+    for label, clip in [("stop", "stop/flite-slt.wav"), ("_unknown_", "bed/flite-slt.wav")]:
+        (tmp_path / label).mkdir()
+        shutil.copy(CORPUS / clip, tmp_path / label / "a.wav")
+    (tmp_path / "_silence_").mkdir()
+    silence = np.zeros(16000, dtype=np.int16)
+    with wave.open(str(tmp_path / "_silence_" / "a.wav"), "wb") as wav:
+        wav.setnchannels(1)
+        wav.setsampwidth(2)
+        wav.setframerate(16000)
+        wav.writeframes(silence.tobytes())
+    (tmp_path / "_background_noise_").mkdir()
+    shutil.copy(CORPUS / "_background_noise_" / "cell.wav", tmp_path / "_background_noise_")
+    assert main(["eval", "speech", str(tmp_path), "--json"]) == 0
+    results = json.loads(capsys.readouterr().out)
+    assert results["clips"] == 3 and results["negative_clips"] == 2
+    assert results["recall"] == {"stop": 1.0} and results["false_accept_rate"] == 0.0

@@ -92,3 +92,5 @@ def test_scores_add_up() -> None:
     assert total.classes["start"].latency_ms_median == pytest.approx(200.0)
     assert total.false_triggers_per_min == pytest.approx(2.0)
     assert ClassCounts().precision is None and ClassCounts().f1 is None
+    # never detected, or detected where nothing was labelled: F1 is 0, not unknown
+    assert ClassCounts(false_negatives=3).f1 == 0.0 and ClassCounts(false_positives=2).f1 == 0.0
