@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from collab.recording_files import (
+    AUDIO_RATE_HZ,
     AUDIO_WAV,
     DEPTH_CSV,
     DEPTH_DIR,
@@ -162,6 +163,12 @@ class Recording:
 # --- the parts ----------------------------------------------------------------------------------
 
 
+#: The keys of session.toml's [recording] table (docs/recording-format.md).
+RECORDING_KEYS = frozenset(
+    {"format", "software", "created", "robot", "calibration", "audio_rate_hz", "streams", "camera"}
+)
+
+
 def _read_session_toml(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     path = directory / SESSION_TOML
     if not path.exists():
@@ -186,6 +193,14 @@ def _read_session_toml(directory: Path) -> tuple[dict[str, Any], dict[str, Any]]
     streams = info.get("streams", [])
     if not isinstance(streams, list) or not set(streams) <= set(STREAM_FILES):
         raise CollabError(f"{path}: [recording] streams {streams!r}; valid: {list(STREAM_FILES)}")
+    unknown = sorted(set(info) - RECORDING_KEYS)
+    if unknown:
+        raise CollabError(f"{path}: [recording] unknown {unknown}; valid: {sorted(RECORDING_KEYS)}")
+    rate = info.get("audio_rate_hz", AUDIO_RATE_HZ)
+    if rate != AUDIO_RATE_HZ or isinstance(rate, bool):
+        raise CollabError(
+            f"{path}: [recording] audio_rate_hz = {rate!r}; a recording holds {AUDIO_RATE_HZ} Hz"
+        )
     return config, info
 
 

@@ -537,3 +537,24 @@ def test_a_camera_value_of_the_wrong_type_names_its_key(
     toml.write_text(head + "[recording.camera]\n" + "\n".join(lines))
     with pytest.raises(CollabError, match=message):
         Recording.open(tmp_path / "rec")
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("colour = 1", r"\[recording\] unknown \['colour'\]; valid: "),
+        ("audio_rate_hz = 8000", r"audio_rate_hz = 8000; a recording holds 16000 Hz"),
+    ],
+)
+def test_a_recording_table_key_that_would_be_ignored_is_refused(
+    tmp_path: Path, line: str, message: str
+) -> None:
+    new_writer(tmp_path / "rec").close()
+    toml = tmp_path / "rec" / "session.toml"
+    text = toml.read_text()
+    key = line.split(" = ")[0]
+    lines = [entry for entry in text.split("\n") if not entry.startswith(f"{key} = ")]
+    at = lines.index("[recording]") + 1
+    toml.write_text("\n".join([*lines[:at], line, *lines[at:]]))
+    with pytest.raises(CollabError, match=message):
+        Recording.open(tmp_path / "rec")
