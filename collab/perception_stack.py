@@ -82,6 +82,8 @@ class PerceptionStack:
         self.background = background
         self.depth_perception: DepthPerception | None = None
         self.depth: DepthPercept | None = None
+        # whether the latest depth percept left the collaborating hand and forearm out
+        self.hand_left_out = False
         self.skeleton: Skeleton | None = None  # the latest tracked skeleton, in W
         self.skeleton_t: float | None = None  # [s] when a skeleton was last tracked
         self.estimator = contact
@@ -141,6 +143,7 @@ class PerceptionStack:
             (arm, self.collaboration.allowed_radius_m) if allow_hand and arm is not None else None
         )
         self.depth = self.depth_perception.update(frame, observation.joints.q, allowed=allowed)
+        self.hand_left_out = allowed is not None
         if (
             self.contact is not None
             and self.contact.detected

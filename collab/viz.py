@@ -19,10 +19,15 @@ Entity tree (design brief section 10):
   plots/truth/distance         true robot-person distance [m]; plots/truth/control_points each
   plots/mode                   the mode's index (see the series name), plot rate
   plots/avoidance/...          the safety filter's task velocity, repulsion, commands and bounds
-  plots/contact/...            the momentum residual, its thresholds, detected (0/1)
+  plots/contact/...            the momentum residual, its thresholds, detected (0/1), and the
+                               estimated and true contact force [N] (the true: all at once)
+  plots/depth_space/hand_left_out  1 while the collaborating hand and forearm are left out of
+                               the obstacles (contactless and physical collaboration): then the
+                               depth-space distance is to the rest of the person, the truth's
+                               to all of it
   plots/audio/level_db         the microphone's RMS level [dBFS], one value per 20 ms chunk
   world/targets/point          the pointed target and its ray (each point gesture)
-  world/contact/{force,point}  the estimated contact force at its point; true_force the truth
+  world/contact/{force,point}  the estimated contact force at its point (the truth: world/contacts)
   events                       TextLog: mode transitions with their cause, task events, contacts,
                                gestures, utterances (text, intent or rejection, confidence),
                                fusion and contactless notes, and `session end: N ticks, T s`
@@ -321,6 +326,8 @@ class RerunLogger:
             ("plots/contact/residual", joints),
             ("plots/contact/threshold", [f"{j} threshold" for j in joints]),
             ("plots/contact/detected", ["detected"]),
+            ("plots/contact/force", ["estimated [N]", "true [N]"]),
+            ("plots/depth_space/hand_left_out", ["collaborating hand left out"]),
         ):
             rec.log(path, rr.SeriesLines(names=series), static=True)
         self._task_velocity = _Columns("plots/avoidance/task_velocity", 3)
@@ -331,9 +338,11 @@ class RerunLogger:
         self._residual = _Columns("plots/contact/residual", n)
         self._threshold = _Columns("plots/contact/threshold", n)
         self._detected = _Columns("plots/contact/detected", 1)
+        self._force = _Columns("plots/contact/force", 2)
+        self._hand_left_out = _Columns("plots/depth_space/hand_left_out", 1)
         self._columns += [
             self._task_velocity, self._repulsion, self._commanded, self._upper, self._lower,
-            self._residual, self._threshold, self._detected,
+            self._residual, self._threshold, self._detected, self._force, self._hand_left_out,
         ]  # fmt: skip
         estimator = session.perception.estimator
         self._thresholds = None if estimator is None else np.asarray(estimator.thresholds)
@@ -371,6 +380,8 @@ class RerunLogger:
             if self._depth_percept is not None:
                 d = self._depth_percept.distance
                 self._ds_distance.add(tick, t, np.where(np.isfinite(d), d, np.nan))
+                left_out = float(self._perception.hand_left_out)
+                self._hand_left_out.add(tick, t, np.array([left_out]))
             safety = self._safety
             self._task_velocity.add(tick, t, safety.last_task_twist[:3])
             self._repulsion.add(tick, t, safety.last_repulsion)
@@ -382,6 +393,16 @@ class RerunLogger:
                 self._residual.add(tick, t, contact.residual)
                 self._threshold.add(tick, t, self._thresholds)
                 self._detected.add(tick, t, np.array([float(contact.detected)]))
+                estimated = (
+                    float(np.linalg.norm(contact.force))
+                    if contact.detected and contact.force is not None
+                    else np.nan
+                )
+                true = np.nan
+                if record.truth is not None:
+                    forces = [c.force_world_n for c in record.truth.contacts]
+                    true = float(np.linalg.norm(np.sum(forces, axis=0))) if forces else 0.0
+                self._force.add(tick, t, np.array([estimated, true]))
             if full:
                 for columns in self._columns:
                     columns.flush(self.rec)

@@ -79,3 +79,36 @@ def test_the_contact_entities_are_in_the_recording(tmp_path: Path) -> None:
     np.testing.assert_allclose(true_arrow[0], CONTACT_ARROW_M_PER_N * FORCE)
     texts = [t for row in found["/events"]["TextLog:text"] for t in row]
     assert texts == ["contact detected on link_5, 11.2 N", "contact released"]
+
+
+def session_columns(
+    scenario: str, duration_s: float, path: Path
+) -> dict[str, dict[str, list[Any]]]:
+    from collab.config import load_session_config
+    from collab.session import build_simulated_session
+    from collab.viz import RerunLogger
+
+    config = load_session_config(scenario).with_overrides(duration_s=duration_s)
+    logger = RerunLogger(config=config.viz, control_period_s=config.period_s, save=path)
+    build_simulated_session(config, logger=logger).run()
+    return columns(path)
+
+
+def test_the_session_plots_the_estimated_force_beside_the_true_one(tmp_path: Path) -> None:
+    """Hand guiding: while a contact is detected, the estimate follows the simulator's force."""
+    found = session_columns("hand_guiding", 9.0, tmp_path / "guiding.rrd")
+    force = np.array(found["/plots/contact/force"]["Scalars:scalars"], dtype=float)
+    assert len(force) == 900  # 9 s at the plot rate, 100 Hz
+    both = np.isfinite(force[:, 0]) & (force[:, 1] > 0)
+    assert both.sum() > 200  # seconds of guiding
+    error = np.abs(force[both, 0] - force[both, 1]) / force[both, 1]
+    assert np.median(error) < 0.3
+
+
+def test_the_session_plots_when_the_collaborating_hand_is_left_out(tmp_path: Path) -> None:
+    """Coexistence counts the whole person; from the start gesture on, the hand is left out."""
+    found = session_columns("handover", 8.0, tmp_path / "handover.rrd")
+    left_out = np.array(found["/plots/depth_space/hand_left_out"]["Scalars:scalars"])[:, 0]
+    t = np.arange(len(left_out)) * 0.01
+    assert np.all(left_out[t < 5.3] == 0.0)  # coexistence until 5.33 s
+    assert np.mean(left_out[t > 5.5]) > 0.9
