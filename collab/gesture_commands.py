@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 from perception.errors import CollabError
@@ -54,8 +55,11 @@ def run_enrol(args: argparse.Namespace) -> int:
     from perception.gestures import BUILT_IN
     from perception.skeleton import T_zup_kinect, read_skeleton_csv
 
-    if not args.name.strip():
-        raise CollabError("a gesture needs a name: collab gestures enrol NAME FILES...")
+    if not re.fullmatch(r"[a-z][a-z0-9_]*", args.name):
+        raise CollabError(
+            f"gesture name {args.name!r}: lower-case letters, digits and _, starting with a "
+            "letter (e.g. circle, wave_twice): collab gestures enrol NAME FILES..."
+        )
     if args.name in BUILT_IN:
         raise CollabError(f"{args.name!r} is a built-in gesture; built-in: {', '.join(BUILT_IN)}")
     if len(args.files) < 3:
@@ -72,7 +76,11 @@ def run_enrol(args: argparse.Namespace) -> int:
             examples.append(example_from_track(track))
         except ValueError as exc:
             raise CollabError(f"{path}: not a usable example: {exc}") from exc
-    template = template_from_examples(args.name, examples)
+    try:
+        template = template_from_examples(args.name, examples)
+    except ValueError as exc:  # examples in the order of the files given
+        files = ", ".join(str(f) for f in args.files)
+        raise CollabError(f"enrolling {args.name!r} from {files}: {exc}") from exc
     others = tuple(t for t in kept if t.name != args.name)
     write_templates(args.out, (*others, template))
     frames = ", ".join(str(len(e)) for e in template.examples)

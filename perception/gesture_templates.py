@@ -92,6 +92,12 @@ def track_features(track: SkeletonTrack, body: BodyConfig | None = None) -> Floa
     return rows
 
 
+#: [s] an example shorter than this, once its still ends are trimmed, is no performance
+MIN_EXAMPLE_S = 0.3
+#: [-] an example this many times farther from its nearest other than the rest are is refused
+OUTLIER = 3.0
+
+
 def example_from_track(
     track: SkeletonTrack,
     *,
@@ -106,10 +112,19 @@ def example_from_track(
         raise ValueError("fewer than two frames with the body and both arms seen")
     moving_from_start = np.linalg.norm(rows - rows[0], axis=1) > still
     moving_from_end = np.linalg.norm(rows - rows[-1], axis=1) > still
-    if moving_from_start.any() and moving_from_end.any():
-        first = max(int(np.argmax(moving_from_start)) - 2, 0)
-        last = min(len(rows) - int(np.argmax(moving_from_end[::-1])) + 2, len(rows))
-        t, rows = t[first:last], rows[first:last]
+    if not moving_from_start.any():
+        raise ValueError(
+            f"no motion: the arms never move more than {still} (body sizes) from their first "
+            "pose; an example is one performance of the gesture"
+        )
+    first = max(int(np.argmax(moving_from_start)) - 2, 0)
+    last = min(len(rows) - int(np.argmax(moving_from_end[::-1])) + 2, len(rows))
+    t, rows = t[first:last], rows[first:last]
+    if t[-1] - t[0] < MIN_EXAMPLE_S:
+        raise ValueError(
+            f"{t[-1] - t[0]:.2f} s of motion; an example is one performance of at least "
+            f"{MIN_EXAMPLE_S} s"
+        )
     grid = np.arange(t[0], t[-1] + 1e-9, 1.0 / rate_hz)
     return np.stack([np.interp(grid, t, column) for column in rows.T], axis=1)
 
@@ -146,6 +161,13 @@ def template_from_examples(
             if j != i
         ]
         nearest.append(min(distances))
+    for i, distance in enumerate(nearest):  # one example of another gesture spoils the threshold
+        others = float(np.median([d for j, d in enumerate(nearest) if j != i]))
+        if distance > OUTLIER * max(others, floor):
+            raise ValueError(
+                f"example {i + 1} is far from the others ({distance:.3g} against {others:.3g} "
+                "between them): is it a performance of another gesture?"
+            )
     threshold = max(margin * max(nearest), floor)
     return GestureTemplate(
         name=name, examples=tuple(examples), threshold=threshold, rate_hz=rate_hz

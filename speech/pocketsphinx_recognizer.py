@@ -125,7 +125,7 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
                 hmm=str(hmm),
                 dict=str(dictionary),
                 lm=None,
-                loglevel="ERROR",
+                loglevel="FATAL",  # its errors reach us as exceptions; the rest is noise
                 beam=c.beam,
                 pbeam=c.beam,
                 wbeam=c.word_beam,

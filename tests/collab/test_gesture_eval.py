@@ -127,8 +127,16 @@ def test_enrol_writes_a_template_file_the_recognizer_reads(
     assert main(["gestures", "enrol", "stop", *files, "--out", str(out)]) == 2
     assert "'stop' is a built-in gesture" in capsys.readouterr().err
     assert main(["gestures", "enrol", "x", *files[:2], "--out", str(out)]) == 2
-    assert main(["gestures", "enrol", " ", *files, "--out", str(out)]) == 2
-    assert "a gesture needs a name" in capsys.readouterr().err
+    for bad in (" ", "Goggles-1"):
+        assert main(["gestures", "enrol", bad, *files, "--out", str(out)]) == 2
+        assert "lower-case letters, digits and _" in capsys.readouterr().err
+    wave = generate("wave", rng=rng).track
+    (tmp_path / "wave.csv").write_text(
+        format_skeleton_rows(wave.t, wave.positions, wave.confidence, wave.tracked)
+    )
+    mixed = [*files[:2], str(tmp_path / "wave.csv")]
+    assert main(["gestures", "enrol", "circle", *mixed, "--frame", "zup", "--out", str(out)]) == 2
+    assert "example 3 is far from the others" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(

@@ -19,6 +19,7 @@ from perception.gesture_templates import (
     write_templates,
 )
 from perception.gestures import GestureRecognizer
+from perception.skeleton import SkeletonTrack
 
 
 @pytest.fixture(scope="module")
@@ -134,3 +135,34 @@ def test_the_streaming_cost_finds_the_template_inside_a_stream() -> None:
         costs.append(column[-1] / 20)
     assert int(np.argmin(costs)) == 15 + 20 - 1 and min(costs) == pytest.approx(0.0)
     assert dtw_distance(template, template) == 0.0
+
+
+def test_an_example_without_motion_or_too_short_is_refused() -> None:
+    track = generate("circle", rng=np.random.default_rng(1)).track
+    standing = SkeletonTrack(
+        t=track.t,
+        positions=np.repeat(track.positions[:1], len(track), axis=0),
+        confidence=track.confidence,
+        tracked=track.tracked,
+        frame=track.frame,
+    )
+    with pytest.raises(ValueError, match="no motion"):
+        enrol("circle", [track, track, standing])
+    middle = slice(len(track) // 2, len(track) // 2 + 6)  # 0.2 s in the middle of the motion
+    short = SkeletonTrack(
+        t=track.t[middle],
+        positions=track.positions[middle],
+        confidence=track.confidence[middle],
+        tracked=track.tracked[middle],
+        frame=track.frame,
+    )
+    with pytest.raises(ValueError, match="of motion; an example is one performance of at least"):
+        enrol("circle", [track, track, short])
+
+
+def test_an_example_of_another_gesture_is_refused() -> None:
+    rng = np.random.default_rng(12)
+    circles = [generate("circle", rng=rng, speed=rng.uniform(0.8, 1.2)).track for _ in range(2)]
+    wave = generate("wave", rng=rng).track
+    with pytest.raises(ValueError, match="example 3 is far from the others"):
+        enrol("circle", [*circles, wave])
