@@ -52,6 +52,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help=f"a detection matches an action point within this [s] ({DEFAULT_TOLERANCE_S})",
     )
+    parser.add_argument(
+        "--templates",
+        type=Path,
+        metavar="FILE",
+        help="custom gestures (collab gestures enrol) recognised too; map labels to them",
+    )
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
 
 
@@ -101,6 +107,7 @@ def evaluate(
     class_map: Mapping[str, str],
     tolerance_s: float,
     config: Any = None,
+    templates: Sequence[Any] = (),
 ) -> dict[str, Any]:
     """Run a fresh recognizer over each sequence and score it; the JSON-ready results."""
     import time
@@ -116,7 +123,7 @@ def evaluate(
         track = read_skeleton_csv(sequence.csv).transformed(T_zup_kinect, "zup")
         labels = [(tag.t, tag.gesture) for tag in read_tagstream(sequence.tagstream)]
         skeletons = [track[i] for i in range(len(track))]
-        recognizer = GestureRecognizer(config)
+        recognizer = GestureRecognizer(config, templates=templates)
         detections = []
         start = time.perf_counter()
         for skeleton in skeletons:
@@ -185,9 +192,17 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.tolerance_s > 0:
         raise CollabError(f"--tolerance-s {args.tolerance_s}: must be > 0 [s]")
-    class_map = parse_map(args.map, BUILT_IN)
+    templates: tuple[Any, ...] = ()
+    if args.templates is not None:
+        from perception.gesture_templates import read_templates
+
+        templates = tuple(read_templates(args.templates))
+    class_map = parse_map(args.map, (*BUILT_IN, *(t.name for t in templates)))
     results = evaluate(
-        find_sequences(args.paths), class_map=class_map, tolerance_s=args.tolerance_s
+        find_sequences(args.paths),
+        class_map=class_map,
+        tolerance_s=args.tolerance_s,
+        templates=templates,
     )
     print(json.dumps(results, indent=2) if args.json else format_table(results))
     return 0

@@ -149,3 +149,31 @@ def test_the_eval_runs_on_real_msrc12_recordings() -> None:
     assert results["frames"] == sum(len(read_skeleton_csv(s.csv)) for s in sequences)
     assert results["classes"]["start"]["recall"] >= 0.8  # arms lifted: seen on real data
     assert results["classes"]["stop"]["true_positives"] >= 1
+
+
+def test_an_enrolled_gesture_is_evaluated_from_its_template_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rng = np.random.default_rng(5)
+    files = []
+    for i in range(3):
+        track = generate("circle", rng=rng).track
+        path = tmp_path / f"circle_{i}.csv"
+        path.write_text(
+            format_skeleton_rows(track.t, track.positions, track.confidence, track.tracked)
+        )
+        files.append(str(path))
+    out = tmp_path / "mine.json"
+    assert main(["gestures", "enrol", "circle", *files, "--frame", "zup", "--out", str(out)]) == 0
+    folder = tmp_path / "kinect"
+    folder.mkdir()
+    for i in range(3):
+        write_kinect(folder, f"circle_{i}", generate("circle", rng=rng), "G4", gz=False)
+    capsys.readouterr()
+    # a template fires at the end of its performance; the generator labels the circle's middle
+    run = ["eval", "gestures", str(folder), "--map", "G4=circle", "--tolerance-s", "1.0"]
+    assert main([*run, "--templates", str(out), "--json"]) == 0
+    circle = json.loads(capsys.readouterr().out)["classes"]["circle"]
+    assert circle["true_positives"] == 3 and circle["false_positives"] == 0
+    assert main(run) == 2  # without the template file it is no class
+    assert "class 'circle' is not a gesture" in capsys.readouterr().err
