@@ -5,6 +5,7 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import json
+import math
 import tomllib
 import warnings as warnings_module
 from dataclasses import dataclass, field
@@ -231,19 +232,34 @@ def _read_camera(info: dict[str, Any], directory: Path) -> Camera | None:
             f"{where}: unknown {sorted(unknown)}; valid: {sorted(fields)}, T_world_camera"
         )
     T = np.asarray(table.get("T_world_camera", np.eye(4).tolist()), dtype=object)
-    if T.shape != (4, 4) or not all(isinstance(v, int | float) for v in T.ravel()):
-        raise CollabError(f"{where}: T_world_camera must be 4 rows of 4 numbers")
+    if T.shape != (4, 4) or not all(_finite(v) for v in T.ravel()):
+        raise CollabError(f"{where}: T_world_camera must be 4 rows of 4 finite numbers")
     for key in sorted(set(table) - {"T_world_camera"}):
         value, whole = table[key], key in ("width", "height")
-        kinds = (int,) if whole else (int, float)
-        if isinstance(value, bool) or not isinstance(value, kinds):
-            what = "a whole number of pixels" if whole else "a number"
-            raise CollabError(f"{where}: {key} must be {what}, got {value!r}")
+        if whole and not (isinstance(value, int) and not isinstance(value, bool)):
+            raise CollabError(f"{where}: {key} must be a whole number of pixels, got {value!r}")
+        if whole and not 1 <= value <= MAX_IMAGE_PX:
+            raise CollabError(f"{where}: {key} = {value}; valid: 1..{MAX_IMAGE_PX} [px]")
+        if not _finite(value):
+            raise CollabError(f"{where}: {key} must be a finite number, got {value!r}")
     try:
         intrinsics = Intrinsics(**{k: v for k, v in table.items() if k != "T_world_camera"})
     except (TypeError, ValueError) as exc:
         raise CollabError(f"{where}: {exc}") from exc
     return Camera(intrinsics=intrinsics, T_world_camera=T.astype(np.float64))
+
+
+MAX_IMAGE_PX = 100_000  # [px] a width or height beyond this is damage, not a camera
+
+
+def _finite(value: object) -> bool:
+    """A TOML number that is a finite float (not a bool, not an int too large for a float)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
 
 
 def _check_counts(recording: Recording, summary: dict[str, Any]) -> None:

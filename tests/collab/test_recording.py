@@ -522,7 +522,9 @@ def test_audio_whose_wav_never_appeared_is_an_empty_stream(tmp_path: Path) -> No
     ("key", "value", "message"),
     [
         ("width", '"640"', r"\[recording.camera\]: width must be a whole number of pixels"),
-        ("fx", "true", r"\[recording.camera\]: fx must be a number, got True"),
+        ("fx", "true", r"\[recording.camera\]: fx must be a finite number, got True"),
+        ("width", "1" + "0" * 40, r"\[recording.camera\]: width = 1000.*; valid: 1..100000"),
+        ("fx", "1" + "0" * 400, r"\[recording.camera\]: fx must be a finite number"),
     ],
 )
 def test_a_camera_value_of_the_wrong_type_names_its_key(
