@@ -53,14 +53,13 @@ class Cases:
 
 def signed_distance(point: FloatArray, capsules: FloatArray) -> float:
     """[m] from `point` to the nearest capsule's surface (negative inside), capsules (n, 7)."""
-    a, b, r = capsules[:, 0:3], capsules[:, 3:6], capsules[:, 6]
-    ab = b - a
-    s = np.clip(
-        np.einsum("ij,ij->i", point - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18),
-        0,
-        1,
+    from perception.geometry import point_segment_distance
+
+    p = np.ascontiguousarray(point, dtype=np.float64)
+    rows = np.ascontiguousarray(capsules, dtype=np.float64)
+    return float(
+        min(point_segment_distance(p, c[0:3].copy(), c[3:6].copy())[0] - c[6] for c in rows)
     )
-    return float(np.min(np.linalg.norm(point - (a + s[:, None] * ab), axis=1) - r))
 
 
 def nearest_body_point(point: FloatArray, capsules: FloatArray) -> FloatArray:

@@ -190,8 +190,6 @@ def format_table(results: Mapping[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     from perception.gestures import BUILT_IN
 
-    if not args.tolerance_s > 0:
-        raise CollabError(f"--tolerance-s {args.tolerance_s}: must be > 0 [s]")
     templates: tuple[Any, ...] = ()
     if args.templates is not None:
         from perception.gesture_templates import read_templates

@@ -50,6 +50,13 @@ def write_kinect(folder: Path, stem: str, sequence: GeneratedGesture, label: str
         (folder / f"{stem}.tagstream").write_text(tags)
 
 
+def write_example(path: Path, kind: str, rng: np.random.Generator) -> str:
+    """One generated performance as the project's skeleton.csv (z-up); its path."""
+    track = generate(kind, rng=rng).track
+    path.write_text(format_skeleton_rows(track.t, track.positions, track.confidence, track.tracked))
+    return str(path)
+
+
 @pytest.fixture(scope="module")
 def recordings(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("kinect")
@@ -109,14 +116,7 @@ def test_enrol_writes_a_template_file_the_recognizer_reads(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     rng = np.random.default_rng(5)
-    files = []
-    for i in range(3):
-        track = generate("circle", rng=rng).track
-        path = tmp_path / f"circle_{i}.csv"
-        path.write_text(
-            format_skeleton_rows(track.t, track.positions, track.confidence, track.tracked)
-        )
-        files.append(str(path))
+    files = [write_example(tmp_path / f"circle_{i}.csv", "circle", rng) for i in range(3)]
     out = tmp_path / "mine.json"
     assert main(["gestures", "enrol", "circle", *files, "--frame", "zup", "--out", str(out)]) == 0
     assert "circle: 3 examples" in capsys.readouterr().out
@@ -130,11 +130,7 @@ def test_enrol_writes_a_template_file_the_recognizer_reads(
     for bad in (" ", "Goggles-1"):
         assert main(["gestures", "enrol", bad, *files, "--out", str(out)]) == 2
         assert "lower-case letters, digits and _" in capsys.readouterr().err
-    wave = generate("wave", rng=rng).track
-    (tmp_path / "wave.csv").write_text(
-        format_skeleton_rows(wave.t, wave.positions, wave.confidence, wave.tracked)
-    )
-    mixed = [*files[:2], str(tmp_path / "wave.csv")]
+    mixed = [*files[:2], write_example(tmp_path / "wave.csv", "wave", rng)]
     assert main(["gestures", "enrol", "circle", *mixed, "--frame", "zup", "--out", str(out)]) == 2
     assert "example 3 is far from the others" in capsys.readouterr().err
 
@@ -155,14 +151,7 @@ def test_an_enrolled_gesture_is_evaluated_from_its_template_file(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     rng = np.random.default_rng(5)
-    files = []
-    for i in range(3):
-        track = generate("circle", rng=rng).track
-        path = tmp_path / f"circle_{i}.csv"
-        path.write_text(
-            format_skeleton_rows(track.t, track.positions, track.confidence, track.tracked)
-        )
-        files.append(str(path))
+    files = [write_example(tmp_path / f"circle_{i}.csv", "circle", rng) for i in range(3)]
     out = tmp_path / "mine.json"
     assert main(["gestures", "enrol", "circle", *files, "--frame", "zup", "--out", str(out)]) == 0
     folder = tmp_path / "kinect"
