@@ -22,7 +22,7 @@ from behaviours.contactless import ContactlessConfig
 from collab.checks import require as _check
 from collab.faults import SENSORS as FAULT_SENSORS
 from collab.faults import kinds as fault_kinds
-from collab.fusion import FusionConfig
+from collab.fusion import GESTURE_COMMAND_NAMES, FusionConfig
 from collab.modes import EVENTS
 from collab.sim.settings import (
     CameraConfig,
@@ -167,6 +167,9 @@ class CollaborationConfig:
     gestures: bool = True  # recognise gestures (off: only voice and scripted events drive it)
     reaching_m: float = 0.2  # [m] a hand this near the tool reaches for it: no pointing gestures
     contact_calibration: str = ""  # thresholds file; "" the one shipped with the robot model
+    gesture_templates: str = ""  # custom gestures (`collab gestures enrol`); "" none
+    # what a custom gesture asks for, "name=command" (a command of GESTURE_COMMAND_NAMES)
+    gesture_commands: tuple[str, ...] = ()
     # collaboration starts only with a person this near the base, facing the robot this squarely,
     # tracked this recently (the guard person_ready)
     ready_distance_m: float = 1.8  # [m]
@@ -184,6 +187,30 @@ class CollaborationConfig:
             "collaboration ready_distance_m > 0 [m], ready_facing_deg in (0, 180] [deg], "
             "ready_age_s > 0 [s]",
         )
+        self.gesture_command_map()  # each entry well formed
+
+    def gesture_command_map(self) -> dict[str, str]:
+        """gesture_commands as {gesture: command}; ValueError on an entry that is not
+        "name=command" with a command a gesture can ask for alone."""
+        mapping: dict[str, str] = {}
+        for entry in self.gesture_commands:
+            gesture, _, command = (part.strip() for part in entry.partition("="))
+            _check(
+                bool(gesture) and bool(command),
+                f"collaboration gesture_commands: {entry!r} is not NAME=COMMAND "
+                '(e.g. "circle=stop_collaboration")',
+            )
+            _check(
+                command in GESTURE_COMMAND_NAMES,
+                f"collaboration gesture_commands: {entry!r}: command {command!r}; a gesture can "
+                f"ask for {', '.join(GESTURE_COMMAND_NAMES)}",
+            )
+            _check(
+                gesture not in mapping,
+                f"collaboration gesture_commands: gesture {gesture!r} appears twice",
+            )
+            mapping[gesture] = command
+        return mapping
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -412,27 +439,53 @@ def scenario_path(name_or_path: str | None) -> Path:
     return Path(str(shipped))
 
 
+#: The files a config names by path ([section] key) that a recording keeps a copy of, and the
+#: name of the copy (docs/recording-format.md). Not copied, named by their absolute path: a robot
+#: body description (its URDF is named inside it) and a vosk model (a folder of hundreds of MB);
+#: nor the utterances' WAVs (their audio is in audio.wav).
+NAMED_FILES: tuple[tuple[str, str, str], ...] = (
+    ("human", "track", "person_track.csv"),
+    ("collaboration", "contact_calibration", "contact_calibration.toml"),
+    ("collaboration", "gesture_templates", "gesture_templates.json"),
+    ("voice", "vocabulary", "vocabulary.toml"),
+)
+
+
+def with_named_files(config: SessionConfig, folder: Path, where: str) -> SessionConfig:
+    """The config with the relative paths of the files it names made absolute, found in
+    `folder`: NAMED_FILES, a robot body description, a vosk model, the utterances' WAVs."""
+    from perception.models import MODELS_DIR
+
+    named = [*NAMED_FILES, ("voice", "vosk_model", "")]
+    if not (MODELS_DIR / f"{config.robot.model}.toml").is_file():  # not a shipped model's name
+        named.append(("robot", "model", ""))
+    sections: dict[str, Any] = {}
+    for section, key, _ in named:
+        table = sections.get(section, getattr(config, section))
+        value = getattr(table, key)
+        if value:
+            found = _beside(folder, value, f"{where}: {section}: {key}")
+            sections[section] = dataclasses.replace(table, **{key: str(found)})
+    speech = tuple(
+        dataclasses.replace(u, wav=str(_beside(folder, u.wav, f"{where}: speech: wav")))
+        for u in config.speech
+    )
+    return dataclasses.replace(config, **sections, speech=speech)
+
+
 def load_session_config(name_or_path: str | None = None) -> SessionConfig:
-    """Load a scenario by shipped name or path."""
+    """Load a scenario by shipped name or path; the files it names are found beside it."""
     path = scenario_path(name_or_path)
     config = from_mapping(SessionConfig, read_toml(path, "scenario"), where=str(path))
-    # Files a scenario names are found beside it.
-    track = config.human.track
-    if track and not Path(track).is_absolute():
-        human = dataclasses.replace(config.human, track=str(_beside(path, track, "human: track")))
-        config = dataclasses.replace(config, human=human)
-    speech = tuple(
-        dataclasses.replace(u, wav=str(_beside(path, u.wav, "speech: wav"))) for u in config.speech
-    )
-    return dataclasses.replace(config, speech=speech)
+    return with_named_files(config, path.parent, str(path))
 
 
-def _beside(scenario: Path, name: str, what: str) -> Path:
-    """A file a scenario names, relative to the scenario's folder."""
+def _beside(folder: Path, name: str, what: str) -> Path:
+    """A file a config names, relative to `folder` (an absolute path stays as it is)."""
     try:
-        return (scenario.parent / name).resolve()
+        return (folder / name).resolve()
     except (OSError, RuntimeError) as exc:  # RuntimeError: a symlink loop
-        raise CollabError(f"{scenario}: {what} {name!r}: {exc}") from exc
+        raise CollabError(f"{what} {name!r}: {exc}") from exc
 
 
 T = typing.TypeVar("T")

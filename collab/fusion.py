@@ -1,7 +1,8 @@
 """Multimodal fusion: gestures and voice commands in, one stream of commands out.
 
-- Each input proposes a command: a gesture by GESTURE_COMMANDS, a voice intent by
-  VOICE_COMMANDS (a rejected utterance proposes nothing, and says so in the notes).
+- Each input proposes a command: a gesture by GESTURE_COMMANDS (an enrolled gesture by the
+  mapping given), a voice intent by VOICE_COMMANDS (a rejected utterance proposes nothing, and
+  says so in the notes).
 - A deictic voice command ("put it there", "go there") takes its target from a pointing gesture
   within `deictic_window_s` of the end of speech, before or after it; without one it is dropped.
 - A command waits `conflict_window_s` before it is issued, so that the other modality can agree
@@ -45,6 +46,17 @@ VOICE_COMMANDS: Mapping[str, str] = {
     "go_there": "point",
     "put_there": "place",
 }
+#: What an enrolled gesture may ask for (collaboration gesture_commands): the commands that need
+#: nothing more than the gesture (point, place and nudge need a target or a direction).
+GESTURE_COMMAND_NAMES = (
+    "start_collaboration",
+    "stop_collaboration",
+    "stop",
+    "resume",
+    "follow",
+    "handover",
+    "taken",
+)
 DEICTIC = ("go_there", "put_there")
 #: Safest first: when the modalities disagree, the command earlier in this list wins.
 SAFETY: tuple[str, ...] = (
@@ -112,15 +124,25 @@ def _rank(name: str) -> int:
 
 
 class Fusion:
-    def __init__(self, config: FusionConfig | None = None) -> None:
+    def __init__(
+        self,
+        config: FusionConfig | None = None,
+        gesture_commands: Mapping[str, str] | None = None,  # enrolled gestures' commands
+    ) -> None:
         self.config = config or FusionConfig()
+        extra = dict(gesture_commands or {})
+        if set(extra) & set(GESTURE_COMMANDS):
+            raise ValueError(f"built-in gestures have their own commands: {sorted(extra)}")
+        if set(extra.values()) - set(GESTURE_COMMAND_NAMES):
+            raise ValueError(f"a gesture can ask for {', '.join(GESTURE_COMMAND_NAMES)}")
+        self.gesture_commands: dict[str, str] = {**GESTURE_COMMANDS, **extra}
         self.notes: list[str] = []  # decisions since the caller last emptied it
         self._pending: list[_Candidate] = []
         self._points: list[_Candidate] = []  # recent pointing gestures, for deictic binding
         self._issued: list[tuple[_Candidate, Command]] = []  # recent, for late conflicts
 
     def gesture(self, event: GestureEvent) -> None:
-        name = GESTURE_COMMANDS.get(event.gesture)
+        name = self.gesture_commands.get(event.gesture)
         label = f"gesture {event.gesture} at {event.t:.2f} s"
         if name is None:
             self.notes.append(f"{label}: no command")

@@ -14,7 +14,7 @@ import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from collab.config import SessionConfig
+from collab.config import NAMED_FILES, SessionConfig
 from collab.modes import ModeChange
 from collab.recording import RecordingWriter
 from collab.sim.motions import MotionTimeline
@@ -24,18 +24,20 @@ if TYPE_CHECKING:
     from perception.gestures import GestureEvent
     from speech.recognizers import VoiceEvent
 
-TRACK_FILE = "person_track.csv"  # a skeleton track the simulated person followed, copied
-
 
 def recorded_config(config: SessionConfig, directory: Path) -> dict[str, Any]:
-    """The config as session.toml keeps it: a track copied beside it and named relatively,
+    """The config as session.toml keeps it: each file it names (NAMED_FILES: a track, a
+    calibration, gesture templates, a vocabulary) copied beside it and named relatively,
     utterances named by their file (their audio is in audio.wav)."""
-    human = config.human
-    if human.track:
-        shutil.copyfile(human.track, directory / TRACK_FILE)
-        human = dataclasses.replace(human, track=TRACK_FILE)
+    sections: dict[str, Any] = {}
+    for section, key, copy in NAMED_FILES:
+        table = sections.get(section, getattr(config, section))
+        value = getattr(table, key)
+        if value:
+            shutil.copyfile(value, directory / copy)
+            sections[section] = dataclasses.replace(table, **{key: copy})
     speech = tuple(dataclasses.replace(u, wav=Path(u.wav).name) for u in config.speech)
-    return dataclasses.asdict(dataclasses.replace(config, human=human, speech=speech))
+    return dataclasses.asdict(dataclasses.replace(config, **sections, speech=speech))
 
 
 class SessionRecorder:

@@ -31,20 +31,17 @@ COMPARED_KINDS = None  # every kind
 
 def replay_config(recording: Recording) -> SessionConfig:
     """The session config a recording was made with, its files found in the recording."""
-    from collab.config import SessionConfig, from_mapping
-    from collab.recorder import TRACK_FILE
+    from collab.config import NAMED_FILES, SessionConfig, from_mapping, with_named_files
 
     where = str(recording.directory / "session.toml")
     config = from_mapping(SessionConfig, recording.config, where=where)
-    if config.human.track:
-        track = recording.directory / TRACK_FILE
-        if not track.is_file():
+    for section, key, _ in NAMED_FILES:
+        value = getattr(getattr(config, section), key)
+        if value and not (recording.directory / value).is_file():
             raise CollabError(
-                f"{where}: the person follows the track {config.human.track!r} but the "
-                f"recording has no {TRACK_FILE}"
+                f"{where}: [{section}] {key} names {value!r} but the recording has no such file"
             )
-        human = dataclasses.replace(config.human, track=str(track))
-        config = dataclasses.replace(config, human=human)
+    config = with_named_files(config, recording.directory, where)
     recorded = recorded_duration_s(recording, config.period_s)
     if recorded is not None and recorded < config.duration_s:
         config = dataclasses.replace(config, duration_s=recorded)

@@ -24,7 +24,7 @@ from behaviours.percepts import Percepts
 from behaviours.physical import HandGuiding
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from behaviours.reflex import Reflex
-from collab.config import SessionConfig, WaypointConfig
+from collab.config import CollaborationConfig, SessionConfig, WaypointConfig
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
 from collab.fusion import Command, Fusion, VoiceInput
@@ -44,6 +44,7 @@ from collab.watchdogs import Change, Watchdogs
 from perception.background import BackgroundModel
 from perception.contact import ContactEstimator
 from perception.errors import CollabError
+from perception.gesture_templates import GestureTemplate, read_templates
 from perception.gestures import GestureRecognizer
 from perception.models import MODELS_DIR
 from perception.render import render_depth
@@ -100,7 +101,7 @@ class Session:
         self.task = task
         self.logger = logger if isinstance(logger, Loggers) else Loggers(logger)
         self.perception = perception
-        self.fusion = fusion or Fusion(config.fusion)
+        self.fusion = fusion or Fusion(config.fusion, config.collaboration.gesture_command_map())
         self.speech = speech
         self.watchdogs = watchdogs
         # when set, the CPU time of each tick's phases goes here (not wall time: on a shared
@@ -476,6 +477,28 @@ def load_robot(model: str) -> RobotModel:
     )
 
 
+def _gesture_recognizer(collaboration: CollaborationConfig) -> GestureRecognizer | None:
+    """The built-ins and the enrolled gestures of `gesture_templates`, each enrolled gesture
+    named in gesture_commands; None with gestures off."""
+    if not collaboration.gestures:
+        return None
+    templates: tuple[GestureTemplate, ...] = ()
+    if collaboration.gesture_templates:
+        templates = read_templates(collaboration.gesture_templates)
+    names = {t.name for t in templates}
+    for gesture in collaboration.gesture_command_map():
+        if gesture not in names:
+            enrolled = ", ".join(sorted(names)) or "none"
+            raise CollabError(
+                f"collaboration gesture_commands: {gesture!r} is not an enrolled gesture of "
+                f"gesture_templates (enrolled: {enrolled}); built-ins have their own commands"
+            )
+    try:
+        return GestureRecognizer(templates=templates)
+    except ValueError as exc:  # a template named as a built-in
+        raise CollabError(f"{collaboration.gesture_templates}: {exc}") from exc
+
+
 def _check_reachable(waypoints: Sequence[WaypointConfig], robot: RobotModel) -> None:
     """A waypoint the arm cannot reach at any posture is a mistake in the scenario, not a task."""
     origin, reach = robot.reach()
@@ -589,7 +612,7 @@ def build_simulated_session(
         robot=robot, config=config.perception, collaboration=config.collaboration,
         background=background, contact=estimator,
         camera=camera,
-        recognizer=GestureRecognizer() if skeletons and config.collaboration.gestures else None,
+        recognizer=_gesture_recognizer(config.collaboration) if skeletons else None,
     )  # fmt: skip
     if isinstance(perception, FaultyPerception):
         perception.scripted(faults)

@@ -9,6 +9,10 @@ anywhere (D[0] = 0: a match may begin at any frame):
 D_t[m] / m is then the mean cost per template frame of the best match ending now. Work per frame
 is O(m d). `dtw_step` is the numba kernel the recognizer runs; `dtw_step_reference` the plain
 version the tests hold it equal to.
+
+A frame the tracker missed is no evidence either way: `dtw_gap_step` lets the alignment stay or
+advance one template frame at no cost, D_t[j] = min(D_{t-1}[j], D_{t-1}[j-1]), so that a short
+dropout in the middle of a gesture neither breaks its match nor is charged for it.
 """
 
 from __future__ import annotations
@@ -47,6 +51,12 @@ def dtw_step_reference(previous: FloatArray, x: FloatArray, template: FloatArray
     for j in range(1, len(template) + 1):
         out[j] = cost[j - 1] + min(out[j - 1], previous[j], previous[j - 1])
     return out
+
+
+def dtw_gap_step(previous: FloatArray, out: FloatArray) -> None:
+    """The column of a missed frame: `out` (m + 1,) from `previous`, at no cost."""
+    out[0] = 0.0
+    np.minimum(previous[1:], previous[:-1], out=out[1:])
 
 
 def start_column(m: int) -> FloatArray:

@@ -21,7 +21,7 @@ import numpy as np
 
 from perception.errors import CollabError
 from perception.files import read_text
-from perception.gesture_dtw import dtw_distance, dtw_step, start_column
+from perception.gesture_dtw import dtw_distance, dtw_gap_step, dtw_step, start_column
 from perception.gesture_features import BodyConfig, BodyFeatures, BodyTracker
 from perception.gesture_hold import Detection, margin_confidence
 from perception.skeleton import SkeletonTrack
@@ -46,7 +46,7 @@ class GestureTemplate:
     threshold: float  # [-] mean feature distance per template frame that counts as a match
     rate_hz: float = 30.0  # [Hz] of the examples; the stream should come at about this rate
     refractory_s: float = 1.0  # [s]
-    max_gap_s: float = 0.3  # [s] a longer dropout restarts the matching
+    max_gap_s: float = 0.5  # [s] a longer dropout restarts the matching; a shorter is bridged
 
     def __post_init__(self) -> None:
         width = len(TEMPLATE_FEATURES)
@@ -266,7 +266,7 @@ def _template(g: Any, where: str) -> GestureTemplate:
             threshold=_json_number(g["threshold"], f"{where}: threshold"),
             rate_hz=_json_number(g.get("rate_hz", 30.0), f"{where}: rate_hz"),
             refractory_s=_json_number(g.get("refractory_s", 1.0), f"{where}: refractory_s"),
-            max_gap_s=_json_number(g.get("max_gap_s", 0.3), f"{where}: max_gap_s"),
+            max_gap_s=_json_number(g.get("max_gap_s", 0.5), f"{where}: max_gap_s"),
         )
     except ValueError as exc:
         raise CollabError(f"{where}: {exc}") from exc
@@ -325,6 +325,13 @@ class TemplateDetector:
             if body.t - self._last_seen_t > tpl.max_gap_s:
                 self.reset()
             return None
+        missed = 0  # frames the tracker lost since the last one seen, at the template's rate
+        if math.isfinite(self._last_seen_t):
+            missed = round((body.t - self._last_seen_t) * tpl.rate_hz) - 1
+        for _ in range(missed):
+            for k in range(len(self._templates)):
+                dtw_gap_step(self._columns[k], self._spare[k])
+                self._columns[k], self._spare[k] = self._spare[k], self._columns[k]
         self._last_seen_t = body.t
         score = math.inf
         for k, example in enumerate(self._templates):

@@ -61,3 +61,28 @@ def test_overrides_are_validated() -> None:
     with pytest.raises(CollabError, match=r"duration_s"):
         load_session_config().with_overrides(duration_s=-1.0)
     assert load_session_config().with_overrides(seed=7).seed == 7
+
+
+def test_the_files_a_scenario_names_are_found_beside_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    folder = tmp_path / "cell"
+    folder.mkdir()
+    (folder / "scenario.toml").write_text(
+        '[robot]\nmodel = "arms/mine.toml"\n'
+        '[human]\ntrack = "person.csv"\n'
+        '[collaboration]\ncontact_calibration = "cal.toml"\ngesture_templates = "g.json"\n'
+        '[voice]\nvocabulary = "../words.toml"\nvosk_model = "model"\n'
+        '[[speech]]\nat_s = 1.0\nwav = "voice/hello.wav"\n'
+    )
+    monkeypatch.chdir(tmp_path / "..")  # not where the scenario is
+    config = load_session_config(str(folder / "scenario.toml"))
+    assert config.robot.model == str(folder / "arms" / "mine.toml")
+    assert config.human.track == str(folder / "person.csv")
+    assert config.collaboration.contact_calibration == str(folder / "cal.toml")
+    assert config.collaboration.gesture_templates == str(folder / "g.json")
+    assert config.voice.vocabulary == str(tmp_path / "words.toml")
+    assert config.voice.vosk_model == str(folder / "model")
+    assert config.speech[0].wav == str(folder / "voice" / "hello.wav")
+    shipped = load_session_config("coexistence")  # a shipped model's name is no path
+    assert shipped.robot.model == "lwr4" and shipped.voice.vocabulary == ""

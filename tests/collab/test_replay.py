@@ -4,15 +4,18 @@ gives the same timeline, recorded depth frames replace the camera, and the recor
 
 from __future__ import annotations
 
+import shutil
+from importlib import resources
 from pathlib import Path
 
 import pytest
 
 from collab.cli import main
-from collab.config import load_session_config
+from collab.config import load_session_config, scenario_path
 from collab.recording import Recording, compare_timelines, load_timeline
 from collab.replay import replay_config
 from collab.session import build_simulated_session
+from perception.models import MODELS_DIR
 
 DURATION_S = "16"  # [s] of the demo: walking in, the start gesture, pointing, "hand over", taking
 
@@ -133,3 +136,32 @@ def test_a_run_stopped_early_replays_as_long_as_it_ran(
     assert main(["replay", str(folder), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert f"{ran:.1f} s simulated" in out and "timeline reproduced" in out and "fault" not in out
+
+
+def test_a_recording_keeps_the_files_its_scenario_named(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A vocabulary and a contact calibration named beside the scenario are copied into the
+    recording, which then replays from another folder, the originals gone."""
+    cell = tmp_path / "cell"
+    shutil.copytree(scenario_path("handover").parent / "voice", cell / "voice")
+    (cell / "words.toml").write_text(
+        (resources.files("speech") / "commands.toml").read_text().replace('"hand over"', '"give"')
+    )
+    shutil.copyfile(MODELS_DIR / "lwr4_contact.toml", cell / "cal.toml")
+    scenario = scenario_path("handover").read_text()
+    scenario += '\n[voice]\nvocabulary = "words.toml"\n'
+    scenario += '\n[collaboration]\ncontact_calibration = "cal.toml"\n'
+    (cell / "mine.toml").write_text(scenario)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "cell/mine.toml", "--record", "rec", "--quiet"]) == 0
+    recorded = (tmp_path / "rec" / "session.toml").read_text()
+    assert 'vocabulary = "vocabulary.toml"' in recorded
+    assert 'contact_calibration = "contact_calibration.toml"' in recorded
+    timeline = (tmp_path / "rec" / "timeline.csv").read_text()
+    assert "-> rejected" in timeline  # "hand over" is out of this vocabulary
+    shutil.move(tmp_path / "rec", tmp_path / "moved")
+    shutil.rmtree(cell)
+    capsys.readouterr()
+    assert main(["replay", "moved", "--quiet"]) == 0
+    assert "timeline reproduced" in capsys.readouterr().out

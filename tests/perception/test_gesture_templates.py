@@ -10,7 +10,13 @@ import pytest
 
 from collab.sim.gesture_generator import CUSTOM, DISTRACTORS, GESTURES, generate
 from perception.errors import CollabError
-from perception.gesture_dtw import dtw_distance, dtw_step, dtw_step_reference, start_column
+from perception.gesture_dtw import (
+    dtw_distance,
+    dtw_gap_step,
+    dtw_step,
+    dtw_step_reference,
+    start_column,
+)
 from perception.gesture_templates import (
     TEMPLATE_FEATURES,
     GestureTemplate,
@@ -37,6 +43,18 @@ def fired(kind: str, seed: int, template: GestureTemplate) -> list[str]:
     recognizer = GestureRecognizer(templates=[template])
     track = sequence.track
     return [e.gesture for i in range(len(track)) for e in recognizer.update(track[i])]
+
+
+def test_a_gesture_through_tracker_dropouts_is_recognised(circle: GestureTemplate) -> None:
+    """Bursts of 2-8 lost frames, twice a second: each is bridged, none restarts the match
+    (restarted at 0.3 s and charged for the frames skipped, 5 of these 20 were missed)."""
+    found = []
+    for seed in range(300, 320):
+        track = generate("circle", rng=np.random.default_rng(seed), dropout_rate=2.0).track
+        assert not track.tracked.all()
+        recognizer = GestureRecognizer(templates=[circle])
+        found.append([e.gesture for i in range(len(track)) for e in recognizer.update(track[i])])
+    assert found == [["circle"]] * 20
 
 
 def test_the_custom_gesture_is_not_a_built_in() -> None:
@@ -135,6 +153,25 @@ def test_the_streaming_cost_finds_the_template_inside_a_stream() -> None:
         costs.append(column[-1] / 20)
     assert int(np.argmin(costs)) == 15 + 20 - 1 and min(costs) == pytest.approx(0.0)
     assert dtw_distance(template, template) == 0.0
+
+
+def test_frames_missed_in_the_middle_of_a_match_cost_nothing() -> None:
+    """The template with six of its frames lost: the gap steps let the alignment advance over
+    them, and the match ends at zero cost; without them it pays for each skipped frame."""
+    rng = np.random.default_rng(2)
+    template = np.cumsum(rng.normal(size=(20, 8)), axis=0)
+    seen = [*template[:8], None, None, None, None, None, None, *template[14:]]
+    bridged, charged = start_column(20), start_column(20)
+    spare = np.empty(21)
+    for x in seen:
+        if x is None:
+            dtw_gap_step(bridged, spare)
+            bridged, spare = spare, bridged
+            continue
+        bridged = dtw_step_reference(bridged, x, template)
+        charged = dtw_step_reference(charged, x, template)
+    assert bridged[-1] == pytest.approx(0.0)
+    assert charged[-1] / 20 > 1.0
 
 
 def test_an_example_without_motion_or_too_short_is_refused() -> None:

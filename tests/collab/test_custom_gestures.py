@@ -1,0 +1,141 @@
+"""An enrolled gesture in a session: the scenario names the template file and what the gesture
+asks for, the simulated person performs it (a skeleton track of the generator's), the session
+recognises it and acts on it; a recording keeps a copy of the file and replays from anywhere."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from collab.cli import main
+from collab.config import load_session_config
+from collab.recording import Recording
+from collab.replay import replay_config
+from collab.session import build_simulated_session
+from collab.sim.gesture_body import Person
+from collab.sim.gesture_generator import generate, random_person
+from collab.sim.settings import TrackerConfig
+from collab.sim.tracker import SimulatedSkeletonTracker
+from perception.camera import Camera, Intrinsics, look_at
+from perception.errors import CollabError
+from perception.skeleton import N_JOINTS, Joint, T_zup_kinect, format_skeleton_rows
+
+SCENARIO = """
+name = "circle"
+duration_s = {duration_s}
+[human]
+enabled = true
+track = "circle.csv"
+track_position_m = [1.6, 0.0, 0.0]
+track_loop = false
+[collaboration]
+gesture_templates = "gestures.json"
+gesture_commands = [{commands}]
+"""
+
+
+def write_example(path: Path, rng: np.random.Generator, person: Person) -> str:
+    """One generated circle seen by a tracker like the cell's (its noise, no dropouts: enrolled
+    from the sensor that will recognise it), as the project's skeleton.csv (z-up); its path."""
+    track = generate("circle", rng=rng, person=person, noise_m=0.0).track
+    hips = np.nanmean(track.positions[:, Joint.HIP_CENTER], axis=0)
+    camera = Camera(intrinsics=Intrinsics(), T_world_camera=look_at(np.zeros(3), hips))
+    config = TrackerConfig(dropout_rate_hz=0.0)
+    tracker = SimulatedSkeletonTracker(camera=camera, config=config, rng=rng)
+    seen = [
+        tracker.observe(t, p if ok else None).transformed(camera.T_world_camera, "zup")
+        for t, p, ok in zip(track.t, track.positions, track.tracked, strict=True)
+    ]
+    path.write_text(
+        format_skeleton_rows(
+            np.array([s.t for s in seen]),
+            np.stack([s.positions for s in seen]),
+            np.stack([s.confidence for s in seen]),
+            np.array([s.tracked for s in seen]),
+        )
+    )
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder with an enrolled circle, a track of the person drawing one, and a scenario."""
+    folder = tmp_path_factory.mktemp("custom") / "cell"
+    folder.mkdir()
+    rng = np.random.default_rng(5)
+    person = random_person(rng)  # who enrols the gesture, and performs it
+    examples = [write_example(folder / f"example_{i}.csv", rng, person) for i in range(3)]
+    out = str(folder / "gestures.json")
+    assert main(["gestures", "enrol", "circle", *examples, "--frame", "zup", "--out", out]) == 0
+    sequence = generate("circle", rng=rng, person=person, lead_s=2.0, tail_s=2.0)
+    kinect = sequence.track.transformed(np.linalg.inv(T_zup_kinect), "kinect")
+    (folder / "circle.csv").write_text(
+        format_skeleton_rows(
+            kinect.t, kinect.positions, np.ones((len(kinect), N_JOINTS)), kinect.tracked
+        )
+    )
+    duration_s = float(sequence.track.t[-1]) + 1.0
+    scenario = SCENARIO.format(duration_s=f"{duration_s:.1f}", commands='"circle=stop"')
+    (folder / "circle.toml").write_text(scenario)
+    return folder
+
+
+def test_an_enrolled_gesture_asks_for_its_command_in_a_session(
+    cell: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # the scenario's files are found beside it, not here
+    summary = build_simulated_session(load_session_config(str(cell / "circle.toml"))).run()
+    modes = summary.to_json_dict()["modes"]
+    assert [m["mode"] for m in modes] == ["coexistence", "stopped"]
+    assert modes[1]["cause"] == "stop (gesture)"
+
+
+def test_without_its_command_an_enrolled_gesture_is_only_seen(cell: Path, tmp_path: Path) -> None:
+    scenario = (cell / "circle.toml").read_text().replace('"circle=stop"', "")
+    (cell / "seen.toml").write_text(scenario)
+    summary = build_simulated_session(load_session_config(str(cell / "seen.toml"))).run()
+    result = summary.to_json_dict()
+    assert [m["mode"] for m in result["modes"]] == ["coexistence"]
+    assert result["gestures"] >= 1  # the circle was recognised, and asked for nothing
+
+
+def test_a_recording_keeps_the_template_file_and_replays_from_elsewhere(
+    cell: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = tmp_path / "rec"
+    assert main(["run", str(cell / "circle.toml"), "--record", str(folder), "--quiet"]) == 0
+    recorded = (folder / "session.toml").read_text()
+    assert 'gesture_templates = "gesture_templates.json"' in recorded
+    assert json.loads((folder / "gesture_templates.json").read_text()) == json.loads(
+        (cell / "gestures.json").read_text()
+    )
+    moved = tmp_path / "elsewhere" / "rec"
+    shutil.copytree(folder, moved)
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    capsys.readouterr()
+    assert main(["replay", str(moved), "--quiet"]) == 0
+    assert "timeline reproduced" in capsys.readouterr().out
+    (moved / "gesture_templates.json").unlink()
+    with pytest.raises(CollabError, match=r"gesture_templates names 'gesture_templates\.json'"):
+        replay_config(Recording.open(moved))
+
+
+@pytest.mark.parametrize(
+    ("commands", "message"),
+    [
+        ('"square=stop"', "'square' is not an enrolled gesture of gesture_templates"),
+        ('"stop=resume"', "'stop' is not an enrolled gesture"),
+        ('"circle=point"', "command 'point'; a gesture can ask for"),
+        ('"circle"', "is not NAME=COMMAND"),
+        ('"circle=stop", "circle=resume"', "gesture 'circle' appears twice"),
+    ],
+)
+def test_a_wrong_gesture_command_is_a_clear_error(cell: Path, commands: str, message: str) -> None:
+    scenario = SCENARIO.format(duration_s="1.0", commands=commands)
+    (cell / "wrong.toml").write_text(scenario)
+    with pytest.raises(CollabError, match=message):
+        build_simulated_session(load_session_config(str(cell / "wrong.toml")))
