@@ -7,9 +7,11 @@
 - An intentional contact while the contactless behaviour offers an object at the hand is not
   the start of physical collaboration but the person taking the object: `taken`, a contactless
   command.
-- In physical collaboration, a contact that begins again while the collaborating hand is at the
-  tool is the guiding hand (a hand pushing a compliant robot loses and regains contact as the
-  robot gives way, and isolation at such an onset is unreliable): no new event.
+- In physical collaboration, a contact on a tool link that begins again while the collaborating
+  hand is at the tool is the guiding hand (a hand pushing a compliant robot loses and regains
+  contact as the robot gives way): no new event. One on another link is classified as any.
+- A contact still detected when the mode becomes coexistence or contactless is classified as
+  if it had just begun (one that began in a mode that had no use for it is not forgotten).
 - In physical collaboration, hand guiding's `released` is contact_released.
 - In the reflex, the reflex's `done` is reflex_done.
 - In collaboration, a person untracked for human_lost_s is human_lost.
@@ -50,7 +52,8 @@ class Decisions:
         detected = contact is not None and contact.detected
         if detected and not self._was_detected:
             guiding = self._hand_at_tool(percepts)
-            if mode is Mode.PHYSICAL and guiding is not None:
+            tool = contact is not None and contact.link in self.collaboration.tool_links
+            if mode is Mode.PHYSICAL and guiding is not None and tool:
                 self.notes.append(f"contact again while guiding (the hand {guiding:.2f} m away)")
             else:
                 name, data = self.classify(mode, percepts, stack)
@@ -69,6 +72,12 @@ class Decisions:
                     Event(name="human_lost", source="perception", t=t, data={"last_seen_s": seen})
                 )
         return out
+
+    def mode_changed(self, mode: Mode) -> None:
+        """Entering coexistence or contactless, a contact still detected is a new one: it is
+        classified in the new mode (one that began in `fault` or `stopped` is not forgotten)."""
+        if mode in (Mode.COEXISTENCE, Mode.CONTACTLESS):
+            self._was_detected = False
 
     def ignore_gesture(self, gesture: str, percepts: Percepts) -> str | None:
         """Why a gesture is no command now, or None: a hand at the robot is reaching for it

@@ -102,6 +102,7 @@ class Command:
     # contactless command (point, place, handover, follow, nudge, taken)
     t: float  # [s] when it was issued
     inputs: tuple[str, ...]  # "gesture point at 3.20 s", 'voice "put it there" at 3.90 s'
+    input_t: float  # [s] when its (first) input happened: the action point, the end of speech
     data: Mapping[str, Any] = field(default_factory=dict)  # target_m, direction
 
     @property
@@ -255,6 +256,7 @@ class Fusion:
             name=candidate.name,
             t=t,
             inputs=tuple(candidate.label.split(" + ")),
+            input_t=candidate.t,
             data=dict(candidate.data),
         )
         self._issued.append((candidate, command))

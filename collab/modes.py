@@ -1,7 +1,8 @@
 """The mode machine: six ways of being, a transition table as data, guards as pure functions.
 
-Safety first: a fault or an accidental contact leaves any mode, and `stopped` and `fault` are only
-left by an explicit `resume`. Every transition is kept with its cause (event, source, time) and
+Safety first: a fault leaves any mode and an accidental contact any but `fault` (where the robot
+brakes to rest and only a guarded `resume` leaves), and `stopped` and `fault` are only left by an
+explicit `resume`. Every transition is kept with its cause (event, source, time) and
 the values its guard read.
 """
 
@@ -98,9 +99,13 @@ TRANSITIONS: tuple[Transition, ...] = (
     Transition(
         event="sensor_fault", sources=tuple(m for m in Mode if m is not Mode.FAULT), dest=Mode.FAULT
     ),
-    Transition(event="contact_accidental", sources=_ACTIVE, dest=Mode.REFLEX),
+    # a new collision during a reflex starts the reflex again, away from it; in `fault` the robot
+    # brakes to rest on inputs it cannot trust, and leaving fault needs sensors_ok
+    Transition(
+        event="contact_accidental", sources=(*_ACTIVE, Mode.STOPPED, Mode.REFLEX), dest=Mode.REFLEX
+    ),
     Transition(event="reflex_done", sources=(Mode.REFLEX,), dest=Mode.STOPPED),
-    Transition(event="stop", sources=_ACTIVE, dest=Mode.STOPPED),
+    Transition(event="stop", sources=(*_ACTIVE, Mode.REFLEX), dest=Mode.STOPPED),
     Transition(event="resume", sources=(Mode.STOPPED,), dest=Mode.COEXISTENCE),
     Transition(event="resume", sources=(Mode.FAULT,), dest=Mode.COEXISTENCE, guard="sensors_ok"),
     Transition(
@@ -207,7 +212,7 @@ class ModeMachine:
             raise ValueError(f"unknown event {event.name!r}; events: {', '.join(EVENTS)}")
         before = len(self._changes)
         self._guard_read = {}
-        if not any(event.name == t.event and self.state in t.sources for t in TRANSITIONS):
+        if not self.handles(event.name):
             return None  # not an event of this mode: nothing to ask the machine
         self.trigger(event.name, event=event, percepts=percepts)  # type: ignore[attr-defined]
         if len(self._changes) > before:
@@ -215,6 +220,10 @@ class ModeMachine:
         if self._guard_read:  # a row for this mode existed and its guard said no
             self.refused.append((event, dict(self._guard_read)))
         return None
+
+    def handles(self, event: str) -> bool:
+        """Whether the current mode has a row for the event (guarded or not)."""
+        return any(event == t.event and self.state in t.sources for t in TRANSITIONS)
 
     @property
     def changes(self) -> tuple[ModeChange, ...]:

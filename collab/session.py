@@ -232,10 +232,9 @@ class Session:
                 {"t": round(command.t, 3), "name": command.name, "inputs": list(command.inputs)}
             )
             if command.name in MODE_COMMANDS:
-                inputs = "; ".join(command.inputs)
-                events.append(
-                    Event(name=command.name, source=command.sources, t=t, data={"inputs": inputs})
-                )
+                event = self._mode_event(command, mode, tick, t)
+                if event is not None:
+                    events.append(event)
             else:
                 behaviour_commands.append(command)
         for event in events:
@@ -290,10 +289,38 @@ class Session:
             )
         )
 
+    def _mode_event(self, command: Command, mode: Mode, tick: int, t: float) -> Event | None:
+        """The mode event a command asks for; None, and logged, when its input came before the
+        mode last changed (a "resume" said during the reflex it would end), unless it is `stop`.
+        Outside collaboration, stop_collaboration is asking the robot to stop: `stop`."""
+        changes = self.machine.changes
+        name = command.name
+        if name != "stop" and changes and command.input_t < changes[-1].t:
+            self.logger.log_text(
+                t,
+                tick,
+                f"command {name} ({command.sources}) dropped: its input at "
+                f"{command.input_t:.2f} s came before the mode became {mode.value} at "
+                f"{changes[-1].t:.2f} s",
+            )
+            return None
+        if name == "stop_collaboration" and mode not in COLLABORATING:
+            self.logger.log_text(t, tick, f"command {name} in {mode.value}: stop")
+            name = "stop"
+        data = {"inputs": "; ".join(command.inputs)}
+        return Event(name=name, source=command.sources, t=t, data=data)
+
     def _fire(self, event: Event, percepts: Percepts, tick: int) -> None:
         refused = len(self.machine.refused)
         change = self.machine.fire(event, percepts)
+        if change is None and not self.machine.handles(event.name):
+            self.logger.log_text(
+                event.t,
+                tick,
+                f"event {event.name} ({event.source}) ignored in {self.machine.mode.value}",
+            )
         if change is not None:
+            self.decisions.mode_changed(change.mode)
             self._modes.append(
                 {
                     "mode": change.mode.value,

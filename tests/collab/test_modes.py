@@ -84,10 +84,24 @@ def test_a_fault_leaves_every_other_mode() -> None:
             assert machine.mode is Mode.FAULT
 
 
-def test_stopped_and_fault_are_left_only_by_resume() -> None:
-    for mode in (Mode.STOPPED, Mode.FAULT):
-        leaving = {t.event for t in TRANSITIONS if mode in t.sources and t.dest is not Mode.FAULT}
-        assert leaving == {"resume"}
+def test_stopped_and_fault_lead_back_to_work_only_by_resume() -> None:
+    """Out of fault only resume leads; out of stopped, besides it, only a collision, to the
+    reflex, which leads nowhere but stopped, fault or itself."""
+    working = (Mode.COEXISTENCE, Mode.CONTACTLESS, Mode.PHYSICAL)
+    rows = {(t.event, t.dest) for t in TRANSITIONS if Mode.FAULT in t.sources}
+    assert rows == {("resume", Mode.COEXISTENCE)}
+    rows = {(t.event, t.dest) for t in TRANSITIONS if Mode.STOPPED in t.sources}
+    assert {event for event, dest in rows if dest in working} == {"resume"}
+    assert {dest for _, dest in rows} == {Mode.COEXISTENCE, Mode.REFLEX, Mode.FAULT}
+    out_of_reflex = {t.dest for t in TRANSITIONS if Mode.REFLEX in t.sources}
+    assert out_of_reflex == {Mode.STOPPED, Mode.FAULT, Mode.REFLEX}
+
+
+def test_an_accidental_contact_leaves_every_mode_but_fault() -> None:
+    for mode in Mode:
+        machine = ModeMachine(initial=mode)
+        machine.fire(Event(name="contact_accidental", source="contact", t=0.0))
+        assert machine.mode is (Mode.FAULT if mode is Mode.FAULT else Mode.REFLEX)
 
 
 def test_resume_from_a_fault_needs_a_robot_state_and_no_faulty_sensor() -> None:

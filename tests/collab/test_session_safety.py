@@ -1,0 +1,135 @@
+"""The session's safety rules around the mode machine, on simulated runs: a collision while
+stopped or during a reflex, a stale "resume", the stop gesture outside collaboration, a bump on
+the forearm while guiding, a contact that is still pushing after a resume (docs/modes.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from collab.config import ScriptedContactConfig, ScriptedEvent, SessionConfig, load_session_config
+from collab.loggers import NullLogger
+from collab.modes import ModeChange
+from collab.session import build_simulated_session
+from collab.sim.settings import MotionConfig, UtteranceConfig
+
+VOICE = Path(__file__).resolve().parents[2] / "collab" / "scenarios" / "voice"
+
+
+def push(link: str, onset_s: float, hold_s: float, force_n: float = 25.0) -> ScriptedContactConfig:
+    """A push across the link, as accidental_bump.toml's on the forearm."""
+    return ScriptedContactConfig(
+        link=link,
+        point_link_m=(0.0, -0.1, 0.07),
+        force_world_n=(0.0, force_n, 0.0),
+        onset_s=onset_s,
+        rise_s=0.02,
+        hold_s=hold_s,
+        fall_s=0.05,
+    )
+
+
+class Lines(NullLogger):
+    """The mode changes and the session's text lines, as (t [s], text)."""
+
+    def __init__(self) -> None:
+        self.lines: list[tuple[float, str]] = []
+
+    def log_change(self, change: ModeChange, tick: int) -> None:
+        self.lines.append((change.t, f"{change.previous.value} -> {change.mode.value}"))
+
+    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
+        self.lines.append((t, text))
+
+
+def run(config: SessionConfig) -> list[tuple[float, str]]:
+    lines = Lines()
+    build_simulated_session(config, logger=lines).run()
+    return lines.lines
+
+
+def modes(lines: list[tuple[float, str]]) -> list[str]:
+    return [text for _, text in lines if " -> " in text and " " not in text.split(" -> ")[0]]
+
+
+def test_a_collision_while_stopped_or_in_a_reflex_starts_a_reflex() -> None:
+    base = load_session_config("accidental_bump")
+    config = dataclasses.replace(
+        base,
+        duration_s=6.0,
+        events=(ScriptedEvent(t_s=1.0, event="stop"),),
+        contacts=(push("link_4", 2.0, 0.25), push("link_4", 2.4, 0.25)),
+    )
+    assert modes(run(config)) == [
+        "coexistence -> stopped",
+        "stopped -> reflex",  # the first push, on the stopped robot
+        "reflex -> reflex",  # the second, during the reflex: away from it again
+        "reflex -> stopped",
+    ]
+
+
+def test_a_contact_still_pushing_after_a_resume_is_not_forgotten() -> None:
+    base = load_session_config("accidental_bump")
+    config = dataclasses.replace(
+        base,
+        duration_s=6.0,
+        events=(ScriptedEvent(t_s=1.0, event="stop"), ScriptedEvent(t_s=4.0, event="resume")),
+        contacts=(push("link_4", 2.0, 3.0),),  # on from 2 s to 5 s
+    )
+    lines = run(config)
+    assert modes(lines) == [
+        "coexistence -> stopped",
+        "stopped -> reflex",
+        "reflex -> stopped",
+        "stopped -> coexistence",
+        "coexistence -> reflex",  # at once: the robot does not go back to work against it
+        "reflex -> stopped",
+    ]
+    t_resume = next(t for t, text in lines if text == "stopped -> coexistence")
+    t_reflex = next(t for t, text in lines if text == "coexistence -> reflex")
+    assert t_reflex - t_resume < 0.01  # [s]
+
+
+def test_a_resume_said_before_the_robot_stopped_is_dropped() -> None:
+    """ "resume" said during the reflex (its end of speech before reflex_done): dropped, logged."""
+    base = load_session_config("accidental_bump")
+    config = dataclasses.replace(
+        base,
+        duration_s=7.0,
+        events=(),
+        speech=(UtteranceConfig(at_s=4.05, wav=str(VOICE / "resume.wav")),),
+    )
+    lines = run(config)
+    assert modes(lines) == ["coexistence -> reflex", "reflex -> stopped"]
+    assert any("command resume (voice) dropped: its input at" in text for _, text in lines)
+
+
+def test_the_stop_gesture_outside_collaboration_stops_the_robot() -> None:
+    """Hands on the head in coexistence: stop_collaboration has nothing to end, it is `stop`."""
+    base = load_session_config("coexistence")
+    human = dataclasses.replace(
+        base.human,
+        motions=(
+            MotionConfig(kind="walk", to_m=(1.15, 0.1), speed_m_s=1.0),
+            MotionConfig(kind="turn", yaw_deg=180.0),
+            MotionConfig(kind="stand", duration_s=1.0),
+            MotionConfig(kind="gesture", gesture="stop"),
+            MotionConfig(kind="stand", duration_s=1.5),
+        ),
+    )
+    lines = run(dataclasses.replace(base, duration_s=8.0, human=human))
+    assert modes(lines) == ["coexistence -> stopped"]
+    said = [text for _, text in lines if text == "command stop_collaboration in coexistence: stop"]
+    assert len(said) == 1
+
+
+def test_a_bump_on_the_forearm_while_guiding_is_a_collision() -> None:
+    base = load_session_config("hand_guiding")
+    config = dataclasses.replace(
+        base, duration_s=10.0, contacts=(*base.contacts, push("link_4", 7.62, 0.25, 40.0))
+    )
+    transitions = modes(run(config))
+    assert "physical -> reflex" in transitions
+    assert (
+        transitions.index("physical -> reflex") == transitions.index("contactless -> physical") + 1
+    )
