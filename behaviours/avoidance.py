@@ -2,8 +2,8 @@
 
 The motion control of ICRA 2012 (Flacco, Kroeger, De Luca, Khatib), one stage at a time:
 1. the end effector: x_dot_c = x_dot_d + V_R(P_ee), the task's tool velocity plus the tool control
-   point's repulsive velocity (pivoted for moving obstacles), mapped to joint velocities with a
-   damped pseudo-inverse, the redundancy serving a posture task in the null space;
+   point's repulsive velocity (pivoted for moving obstacles, if asked), mapped to joint velocities
+   with a damped pseudo-inverse, the redundancy serving a posture task in the null space;
 2. the joint velocities are scaled as one vector into the velocity limits (the tool keeps its
    direction), then clipped into bounds: room to brake before every position limit, and, for
    every other control point c near an obstacle, s = J_c^# D_hat f(||D||) (D from c to its nearest
@@ -45,7 +45,9 @@ RESTRICTIONS_EVERY = 10  # [cycles] the joint restrictions follow the arm's moti
 @dataclass(frozen=True, kw_only=True)
 class AvoidanceConfig:
     method: str = "depth_space"  # one of METHODS
-    use_pivot: bool = True  # the pivot method for moving obstacles at the end effector
+    # the pivot method for moving obstacles at the end effector: off, as it turns the retreat from
+    # a hand coming straight at the tool sideways (docs/avoidance.md, "The pivot")
+    use_pivot: bool = False
     restrict_joints: bool = True  # the other control points' joint bounds
     speed_scaling_threshold_m: float = 0.4  # [m] d_thr of speed_scaling
     percept_timeout_s: float = 0.2  # [s] an older depth percept is not used

@@ -69,6 +69,7 @@ def open_loggers(args: argparse.Namespace, config: SessionConfig) -> Logger | No
                 save=args.save,
                 spawn=args.spawn,
                 recording_name=config.name,
+                pivot=config.avoidance.use_pivot,
             )
         )
     if args.record is not None:

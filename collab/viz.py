@@ -199,8 +199,10 @@ class RerunLogger:
         spawn: bool = False,
         application_id: str = "collab",
         recording_name: str = "session",
+        pivot: bool = False,  # the arrows show the pivoted repulsion (the avoidance uses it)
     ) -> None:
         self.config = config
+        self.pivot = pivot
         self.scene_every = max(1, round(1.0 / (config.scene_rate_hz * control_period_s)))
         self._scene_period_s = self.scene_every * control_period_s  # [s]
         self._skeleton_t = -math.inf  # [s] of the last skeleton logged
@@ -498,13 +500,14 @@ class RerunLogger:
         self._log_contactless_goal(record.mode)
         percept = self._depth_percept
         if percept is not None:
-            pushed = np.linalg.norm(percept.repulsive_pivot, axis=1) > 1e-4
+            repulsion = percept.repulsive_pivot if self.pivot else percept.repulsive
+            pushed = np.linalg.norm(repulsion, axis=1) > 1e-4
             self._repulsion_rows.add(
                 self.rec,
                 tick,
                 t,
                 origins=self._control_points(q)[pushed],
-                vectors=percept.repulsive_pivot[pushed] * REPULSION_ARROW_M_PER_M_S,
+                vectors=repulsion[pushed] * REPULSION_ARROW_M_PER_M_S,
             )
         truth = record.truth
         if truth is None or not self._has_person:

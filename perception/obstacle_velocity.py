@@ -6,8 +6,12 @@ repulsive vector is turning towards where it is going), with n = a x r and v = (
     gamma = beta + (beta - pi/2) / (1 + exp(-(||dV_R/dt|| (2 / dV_R_max) - 1) c)),
     V_R_pivot = ||V_R|| (cos(gamma) a + sin(gamma) v),
 
-else V_R_pivot = V_R. gamma lies between beta and 2 beta - pi/2: the faster the repulsive vector
-changes, the more it is turned towards its change, anticipating a moving obstacle.
+else V_R_pivot = V_R. gamma lies between beta and 2 beta - pi/2, the angle from a: the faster the
+repulsive vector changes, the further it is turned towards its change and, for beta < pi/4, past
+it. When an obstacle comes straight at the point, V_R grows along itself (beta near 0) and the
+pivoted vector ends up across its change, not along it: a sideways dodge instead of a retreat,
+on a side the noise in the rate picks. The avoidance measured that and leaves the pivot off by
+default (docs/avoidance.md, "The pivot").
 
 The depth frames are noisy and come at 30 Hz, so dV_R/dt is a finite difference smoothed by a
 first-order filter (time constant `smoothing_s`) and restarted whenever a point loses its obstacle.
@@ -88,7 +92,8 @@ class PivotFilter:
         self,
         n: int,
         *,
-        dV_R_max: float = 1.0,  # [m/s^2] the rate at which the turn is half its largest
+        dV_R_max: float = 1.0,  # [m/s^2] the turn is half its largest at dV_R_max / 2 (and
+        # 1 - 1 / (1 + e^c) of it, nearly all, at dV_R_max)
         c: float = 6.0,  # [-] steepness of that sigmoid
         smoothing_s: float = 0.1,  # [s] time constant of the rate's filter
     ) -> None:

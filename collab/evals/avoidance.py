@@ -1,7 +1,8 @@
 """`collab eval avoidance`: every scenario with every method, in one run.
 
-Methods: `depth_space` (the safety filter of the seed), `none` (no avoidance) and `speed_scaling`
-(MoveIt Servo's collision monitor on the same depth-space distances). Per scenario and method:
+Methods: `depth_space` (the safety filter of the seed), `depth_space_pivot` (the same with the
+pivot method at the tool), `none` (no avoidance) and `speed_scaling` (MoveIt Servo's collision
+monitor on the same depth-space distances). Per scenario and method:
 the least true robot-person distance, whether they touched (`collision`), for how long, the task
 cycles done (fractions for the cycle under way) and the largest joint jerk of the reference.
 """
@@ -13,13 +14,16 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from behaviours.avoidance import AvoidanceConfig
+
 NAME = "avoidance"
-HELP = "avoidance scenarios with depth_space, none and speed_scaling"
-METHODS = ("depth_space", "none", "speed_scaling")
+HELP = "avoidance scenarios with depth_space (with and without the pivot), none, speed_scaling"
+METHODS = ("depth_space", "depth_space_pivot", "none", "speed_scaling")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,6 +38,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=METHODS)
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def with_method(avoidance: AvoidanceConfig, method: str) -> AvoidanceConfig:
+    """The avoidance config of one of METHODS: depth_space_pivot is depth_space with the pivot."""
+    if method == "depth_space_pivot":
+        return dataclasses.replace(avoidance, method="depth_space", use_pivot=True)
+    return dataclasses.replace(avoidance, method=method)
 
 
 def run_one(config: Any) -> dict[str, Any]:
@@ -102,8 +113,7 @@ def evaluate(
                     flush=True,
                 )
             config = dataclasses.replace(
-                scenario.config,
-                avoidance=dataclasses.replace(scenario.config.avoidance, method=method),
+                scenario.config, avoidance=with_method(scenario.config.avoidance, method)
             )
             rows.append({"name": scenario.name, "method": method, **run_one(config)})
     summary = {}

@@ -28,6 +28,8 @@ ToolAt = Callable[[float], FloatArray]
 DURATION_S = 16.0  # [s] every scenario
 APPROACH_ARRIVAL_S = 6.0  # [s] when an approaching hand reaches where the tool is
 APPROACH_LENGTH_M = 0.45  # [m] of the approach, from outside rho
+#: [m/s] the approaching hand's speeds; 2.0 m/s is ISO 13855's hand speed
+APPROACH_SPEEDS_M_S = (0.3, 0.6, 1.0, 2.0)
 OVERSHOOT_M = 0.04  # [m] the hand's target lies this far past the tool's position
 PREPARE_SPEED_M_S = 0.4  # [m/s] the hand's move to the start of its approach
 TRACKS_DIR = Path(__file__).resolve().parents[2] / "recordings" / "tracks"
@@ -135,7 +137,7 @@ def _timed(
 def scenarios(tool_at: ToolAt, base: SessionConfig) -> list[Scenario]:
     out = []
     for direction in ("front", "side", "above"):
-        for speed in (0.3, 0.6, 1.0):
+        for speed in APPROACH_SPEEDS_M_S:
             human = approach(tool_at, direction, speed)
             out.append(
                 Scenario(
