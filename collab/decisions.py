@@ -7,6 +7,8 @@
 - An intentional contact while the contactless behaviour offers an object at the hand is not
   the start of physical collaboration but the person taking the object: `taken`, a contactless
   command.
+- A contact is on a tool link when isolated there, or when located there by a point whose push
+  explains the residual to within EXPLAINED (isolation bounds the link from below only).
 - In physical collaboration, a contact on a tool link that begins again while the collaborating
   hand is at the tool is the guiding hand (a hand pushing a compliant robot loses and regains
   contact as the robot gives way): no new event. One on another link is classified as any.
@@ -35,6 +37,9 @@ FloatArray = np.ndarray
 
 COLLABORATING = (Mode.CONTACTLESS, Mode.PHYSICAL)
 REACHING_GESTURES = ("point", "handover", "wave")  # made with a hand held out
+#: [-] a contact located on the tool is there when a push at its point leaves at most this much
+#: of the residual unexplained (a bump elsewhere while the hand holds the tool leaves most)
+EXPLAINED = 0.3
 
 
 class Decisions:
@@ -52,8 +57,7 @@ class Decisions:
         detected = contact is not None and contact.detected
         if detected and not self._was_detected:
             guiding = self._hand_at_tool(percepts)
-            tool = contact is not None and contact.link in self.collaboration.tool_links
-            if mode is Mode.PHYSICAL and guiding is not None and tool:
+            if mode is Mode.PHYSICAL and guiding is not None and self._on_tool(percepts):
                 self.notes.append(f"contact again while guiding (the hand {guiding:.2f} m away)")
             else:
                 name, data = self.classify(mode, percepts, stack)
@@ -101,6 +105,22 @@ class Decisions:
         distance = float(np.linalg.norm(person.hand_m - percepts.tool_pose[:3, 3]))
         return distance if distance <= self.collaboration.hand_radius_m else None
 
+    def _on_tool(self, percepts: Percepts) -> bool:
+        """The contact is on a tool link: isolated there, or located there (isolation only bounds
+        the link from below: a push on the tool whose line of action passes by the wrist's axes
+        isolates to a link before it) by a point whose push explains the residual."""
+        contact = percepts.contact
+        if contact is None:
+            return False
+        tools = self.collaboration.tool_links
+        if contact.link in tools:
+            return True
+        return (
+            contact.surface_link in tools
+            and contact.unexplained is not None
+            and contact.unexplained <= EXPLAINED
+        )
+
     def classify(
         self, mode: Mode, percepts: Percepts, stack: PerceptionStack
     ) -> tuple[str, dict[str, Any]]:
@@ -124,7 +144,7 @@ class Decisions:
         }
         intentional = (
             mode in COLLABORATING
-            and contact.link in self.collaboration.tool_links
+            and self._on_tool(percepts)
             and hand_distance is not None
             and hand_distance <= self.collaboration.hand_radius_m
         )

@@ -38,6 +38,9 @@ class ContactPercept:
     point_source: str | None = None  # "given" (another sensor) or "residual" (line of action)
     force: FloatArray | None = None  # [N] (3,) force on the robot at the point, in W
     observable: bool = False  # the force passed the rank check at an observable point
+    # [-] |r_c - J_c^T F| / |r_c|: how much of the contact's residual a push at the point leaves
+    # unexplained (near 0 when one push there is the whole contact)
+    unexplained: float | None = None
 
 
 class ContactEstimator:
@@ -53,11 +56,15 @@ class ContactEstimator:
       leaves it stale, which must not hold a detection for ever (and blind the next onset).
     - Baseline: the model error in r changes slowly with the configuration, so at the onset
       the residual of baseline_lag_s earlier (still free of the contact) is kept and the
-      contact is estimated from r_c = r - baseline. A lag of 0 s turns this off.
+      contact is estimated from r_c = r - baseline. A lag of 0 s turns this off. An onset within
+      reuse_baseline_s of a release keeps the last contact's baseline: a hand that lets go of
+      the tool for a moment and pushes again (guiding) still pushed baseline_lag_s before, and
+      that residual would be taken for model error.
     - Isolation: the last joint k with |r_c,k| > isolation_fraction * threshold_k: the contact
       is on the link joint k moves (see contact_force.isolate).
     - Point: given by another sensor (`location`), else the residual's line of action on the
-      isolated link's surface (ContactLocator), refreshed every locate_period_s.
+      surface of the isolated link or a link after it (ContactLocator), refreshed every
+      locate_period_s.
     - Force: F = pinv(J_c^T) r_c at the point, observable when every singular value of J_c
       is at least min_singular_m (a residual error e becomes a force error of e / s [N]) and
       the point itself is observable.
@@ -76,6 +83,7 @@ class ContactEstimator:
         quiet_release_s: float = 0.3,  # [s]
         min_singular_m: float = 0.03,  # [m]
         locate_period_s: float = 0.01,  # [s]
+        reuse_baseline_s: float = 0.5,  # [s]
     ) -> None:
         if len(calibration.thresholds_nm) != robot.nq:
             raise CollabError(
@@ -91,6 +99,8 @@ class ContactEstimator:
         self.release_fraction = release_fraction
         self.release_floor = release_floor
         self.quiet_release_s = quiet_release_s
+        self.reuse_baseline_s = reuse_baseline_s
+        self._released_t = -math.inf  # [s] when the last contact ended
         self._quiet_since: float | None = None  # [s] every |r_i| within its threshold since
         self._t = 0.0  # [s] of the last update
         self._period_s = period_s
@@ -108,7 +118,8 @@ class ContactEstimator:
         self._detected = False
         self._peak = 0.0  # the largest max_i |r_i - baseline_i| / threshold_i of this contact
         self._since_located = 0
-        self._located: tuple[str, FloatArray, bool] | None = None  # link, point_link, observable
+        # the isolated link, the link the point is on, the point in its frame, observable
+        self._located: tuple[str, str, FloatArray, bool] | None = None
 
     @property
     def detected(self) -> bool:
@@ -121,6 +132,7 @@ class ContactEstimator:
         self._detected = False
         self._located = None
         self._quiet_since = None
+        self._released_t = -math.inf
 
     def update(self, joints: JointState, location: ContactLocation | None = None) -> ContactPercept:
         r = np.array(self.residual.update(joints))
@@ -134,7 +146,8 @@ class ContactEstimator:
             self._quiet_since = self._t
         if not self._detected and not within:
             self._detected = True
-            self._baseline = self._history[0] if len(self._history) > 1 else np.zeros_like(r)
+            if self._t - self._released_t > self.reuse_baseline_s:
+                self._baseline = self._history[0] if len(self._history) > 1 else np.zeros_like(r)
             self._peak = 0.0
             self._located = None
             self._since_located = 0
@@ -147,6 +160,7 @@ class ContactEstimator:
             )
             if within and (settled or quiet):
                 self._detected = False
+                self._released_t = self._t
         r.setflags(write=False)
         if not self._detected:
             return ContactPercept(residual=r, detected=False)
@@ -164,13 +178,15 @@ class ContactEstimator:
         if self._located is None or self._located[0] != link or self._since_located <= 0:
             estimate = self.locator.locate(q, r_contact, link)
             self._located = (
-                None if estimate is None else (link, estimate.point_link, estimate.observable)
+                None
+                if estimate is None
+                else (link, estimate.link, estimate.point_link, estimate.observable)
             )
             self._since_located = self._locate_every
         self._since_located -= 1
         if self._located is None:
             return ContactPercept(residual=r, detected=True, link=link)
-        point_link_name, point_link, point_observable = self._located
+        _, point_link_name, point_link, point_observable = self._located
         return self._with_force(
             q, r, r_contact, link, point_link_name, point_link, "residual", point_observable
         )
@@ -189,6 +205,8 @@ class ContactEstimator:
         T = self.robot.link_pose(q, point_link_name)
         J_c = self.robot.point_jacobian(q, point_link_name, point_link)
         estimate = force_from_residual(J_c, r_contact, min_singular=self.min_singular_m)
+        size = float(np.linalg.norm(r_contact))
+        left = float(np.linalg.norm(r_contact - J_c.T @ estimate.force))
         return ContactPercept(
             residual=r,
             detected=True,
@@ -198,4 +216,5 @@ class ContactEstimator:
             point_source=source,
             force=estimate.force,
             observable=estimate.observable and point_observable,
+            unexplained=left / size if size > 0 else None,
         )

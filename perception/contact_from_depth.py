@@ -1,11 +1,15 @@
 """The contact point from the depth image: the person's pixels touching the robot near a link.
 
 Once the residual has isolated the contact link, the depth frame can say where on it the contact
-is: the foreground pixels (nearer than the background) whose points lie just outside the link's
-collision capsules, within `touch_m` of their surface, and that are not the robot's own surface
-(the robot rendered at the measured joint state, grown by only `own_margin_m`). Their centroid,
-put back on the capsule's surface, is the contact point. None when too few pixels touch (the
-contact is hidden from the camera): the residual's line of action is then the fallback.
+is: the foreground pixels (nearer than the background) whose points lie just outside the
+collision capsules of that link or of a link after it (a push through a later joint's axis
+isolates to the link before), within `touch_m` of their surface, and that are not the robot's
+own surface (the robot rendered at the measured joint state, grown by `own_margin_m`: 3 cm, about
+three standard deviations of a Kinect's depth noise at 2.5 m, so that the robot's own noisy
+pixels do not pass for a person's). The link with the most touching pixels is the one touched;
+the centroid of its pixels, put back on its capsules' surface, is the contact point. None when
+too few pixels touch (the contact is hidden from the camera): the residual's line of action is
+then the fallback.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ class DepthContactLocator:
         background: BackgroundModel,
         camera_frame: DepthFrame,  # any frame of the camera (its intrinsics and pose)
         touch_m: float = 0.05,  # [m] a point this near a capsule's surface touches it
-        own_margin_m: float = 0.01,  # [m] the robot's own surface, grown this little
+        own_margin_m: float = 0.03,  # [m] the robot's own surface, grown by its depth noise
         min_pixels: int = 15,
     ) -> None:
         self.robot = robot
@@ -42,9 +46,12 @@ class DepthContactLocator:
         )
 
     def locate(self, frame: DepthFrame, q: FloatArray, link: str) -> ContactLocation | None:
-        capsules = [i for i, c in enumerate(self.robot.capsules) if c.link == link]
+        isolated = self.robot.link_joint(link)
+        moved_by = [self.robot.link_joint(c.link) for c in self.robot.capsules]
+        capsules = [i for i, joint in enumerate(moved_by) if isolated > 0 and joint >= isolated]
         if not capsules:
             return None
+        owner = np.array([moved_by[i] for i in capsules])  # the joint that moves each
         world = self.robot.capsules_world(q)
         a, b, r = world.a[capsules], world.b[capsules], world.radius[capsules]
         # only the pixels around the link's capsules in the image are looked at
@@ -69,20 +76,24 @@ class DepthContactLocator:
         points = self.camera.back_project(uu + u0, vv + v0, depth[vv, uu].astype(float))
         gap = np.full(len(points), np.inf)
         closest = np.zeros_like(points)
-        for ai, bi, ri in zip(a, b, r, strict=True):
+        nearest = np.zeros(len(points), dtype=int)  # which capsule
+        for c, (ai, bi, ri) in enumerate(zip(a, b, r, strict=True)):
             ab = bi - ai
             s = np.clip((points - ai) @ ab / max(float(ab @ ab), 1e-18), 0.0, 1.0)
             axis = ai + s[:, None] * ab
             d = np.linalg.norm(points - axis, axis=1) - ri
             better = d < gap
-            gap[better], closest[better] = d[better], axis[better]
+            gap[better], closest[better], nearest[better] = d[better], axis[better], c
         touching = gap < self.touch_m
         if touching.sum() < self.min_pixels:
             return None
-        centroid = points[touching].mean(axis=0)
-        axis_point = closest[touching].mean(axis=0)
+        joints = owner[nearest[touching]]
+        touched = int(np.bincount(joints).argmax())  # the joint whose link most pixels touch
+        mine = touching & (owner[nearest] == touched)
+        centroid = points[mine].mean(axis=0)
+        axis_point = closest[mine].mean(axis=0)
         out = centroid - axis_point
         norm = float(np.linalg.norm(out))
-        radius = float(r.max())
+        radius = float(r[owner == touched].max())
         point = axis_point + (out / norm * radius if norm > 1e-9 else np.zeros(3))
-        return ContactLocation(link=link, point=point)
+        return ContactLocation(link=self.robot.links[touched - 1], point=point)

@@ -15,11 +15,11 @@ FloatArray = np.ndarray
 class PointEstimate:
     """The surface point whose push best explains the residual, and the force there."""
 
-    link: str  # the link the point is on (the isolated one)
+    link: str  # the link the point is on (the isolated one or one after it)
     point: FloatArray  # [m] (3,) in W
     point_link: FloatArray  # [m] (3,) in the link's frame
     force: FloatArray  # [N] (3,) in W, pushing into the surface
-    misfit_nm: float  # [Nm] |r - J_c^T F| at that point
+    misfit_nm: float  # [Nm] |r - J_c^T F| at that point, over every joint
     observable: bool  # no other surface point farther than ambiguity_m explains r as well
 
 
@@ -105,6 +105,19 @@ def capsule_normal(point: FloatArray, a: FloatArray, b: FloatArray) -> FloatArra
     return normal
 
 
+@dataclass(frozen=True, kw_only=True)
+class _LinkFit:
+    """The samples of one link, each with its least-squares force and misfit."""
+
+    link: str
+    r: FloatArray  # [Nm] (j,) the residual of the joints behind the link
+    points: FloatArray  # [m] (m, 3) in W
+    points_link: FloatArray  # [m] (m, 3) in the link's frame
+    forces: FloatArray  # [N] (m, 3) in W
+    misfits: FloatArray  # [Nm] (m,) |r_1..j - J_c^T F|; inf where F would pull
+    unexplained_nm: float  # [Nm] |r_j+1..n|: what no push on this link can explain
+
+
 class ContactLocator:
     """Finds the contact point on the isolated link from the residual's line of action.
 
@@ -158,42 +171,70 @@ class ContactLocator:
             self._samples[link] = (points, normals)
 
     def locate(self, q: FloatArray, residual: FloatArray, link: str) -> PointEstimate | None:
-        """The point on `link` that best explains r [Nm]; None if no sample can (or k < 3)."""
+        """The point on `link`, or on a link after it, that best explains r [Nm]; None if no
+        sample can (or k < 3). A push through a later joint's axis puts no torque on it and
+        isolates to the link before (a hand on the tool across joint 7's axis reads as link 6),
+        so the links after the isolated one are searched too: a point on link j leaves
+        r_j+1..n unexplained, which its misfit counts."""
         k = self.robot.link_joint(link)
-        samples = self._samples.get(link)
-        if samples is None or k < 3:
+        if k < 3:
             return None
+        r = np.asarray(residual, dtype=float)
+        fits = [
+            fit
+            for j in range(k, len(r) + 1)
+            if (fit := self._fit(q, r, self.robot.links[j - 1])) is not None
+        ]
+        if not fits:
+            return None
+        # the link whose best sample leaves the least of all of r unexplained
+        fit = min(fits, key=lambda f: float(np.hypot(f.misfits.min(), f.unexplained_nm)))
+        best = int(np.argmin(fit.misfits))
+        if not np.isfinite(fit.misfits[best]):
+            return None
+        close = fit.misfits <= fit.misfits[best] + self.tolerance * float(np.linalg.norm(fit.r))
+        spread = np.linalg.norm(fit.points[close] - fit.points[best], axis=1).max()
+        return PointEstimate(
+            link=fit.link,
+            point=fit.points[best],
+            point_link=fit.points_link[best].copy(),
+            force=fit.forces[best],
+            misfit_nm=float(np.hypot(fit.misfits[best], fit.unexplained_nm)),
+            observable=bool(spread <= self.ambiguity_m),
+        )
+
+    def _fit(self, q: FloatArray, r: FloatArray, link: str) -> _LinkFit | None:
+        """Every sample of `link` fitted to r; None for a link without samples."""
+        samples = self._samples.get(link)
+        if samples is None:
+            return None
+        j = self.robot.link_joint(link)
         points_link, normals_link = samples
         T = self.robot.link_pose(q, link)
-        J = self.robot.link_jacobian(q, link)[:, :k]
+        J = self.robot.link_jacobian(q, link)[:, :j]
         R, origin = T[:3, :3], T[:3, 3]
-        r = np.asarray(residual[:k], dtype=float)
-        if k >= 6:
-            entry = self._line_entry(J, r, R, link)
+        rj = r[:j]
+        if j >= 6:
+            entry = self._line_entry(J, rj, R, link)
             if entry is not None:
                 points_link = np.vstack([points_link, entry[0]])
                 normals_link = np.vstack([normals_link, entry[1]])
         offsets = points_link @ R.T  # (m, 3) from the link origin, in W
         normals = normals_link @ R.T
-        # J_c^T per sample, (m, k, 3): v_c = v_o + w x offset = v_o - offset x w.
+        # J_c^T per sample, (m, j, 3): v_c = v_o + w x offset = v_o - offset x w.
         A = J[:3].T[None, :, :] - np.cross(offsets[:, None, :], J[3:].T[None, :, :])
         G = np.einsum("mki,mkj->mij", A, A) + 1e-12 * np.eye(3)
-        forces = np.linalg.solve(G, np.einsum("mki,k->mi", A, r)[..., None])[..., 0]
-        misfits = np.linalg.norm(np.einsum("mki,mi->mk", A, forces) - r, axis=1)
+        forces = np.linalg.solve(G, np.einsum("mki,k->mi", A, rj)[..., None])[..., 0]
+        misfits = np.linalg.norm(np.einsum("mki,mi->mk", A, forces) - rj, axis=1)
         pushing = np.einsum("mi,mi->m", forces, normals) < 0.0
-        if not np.any(pushing):
-            return None
-        misfits = np.where(pushing, misfits, np.inf)
-        best = int(np.argmin(misfits))
-        close = misfits <= misfits[best] + self.tolerance * float(np.linalg.norm(r))
-        spread = np.linalg.norm(offsets[close] - offsets[best], axis=1).max()
-        return PointEstimate(
+        return _LinkFit(
             link=link,
-            point=origin + offsets[best],
-            point_link=points_link[best].copy(),
-            force=forces[best],
-            misfit_nm=float(misfits[best]),
-            observable=bool(spread <= self.ambiguity_m),
+            r=rj,
+            points=origin + offsets,
+            points_link=points_link,
+            forces=forces,
+            misfits=np.where(pushing, misfits, np.inf),
+            unexplained_nm=float(np.linalg.norm(r[j:])),
         )
 
     def _line_entry(

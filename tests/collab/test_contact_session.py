@@ -60,3 +60,55 @@ def test_a_push_in_collaboration_is_followed_and_let_go() -> None:
     guided = [trace.tool[k] for k in trace.tool if trace.modes[k] == "physical"]
     assert trace.tool[0][0] - min(p[0] for p in guided) > 0.06
     assert max(trace.speed[k] for k in trace.speed if k > 8500) < 1e-3  # at rest once let go
+
+
+class ContactErrors(NullLogger):
+    """Per tick with a true push of 5 N or more and a force estimate: where the point came from,
+    its distance to the true point and the force's error relative to the true force."""
+
+    def __init__(self) -> None:
+        self.rows: list[tuple[str, float, float]] = []
+
+    def begin(self, session: Session) -> None:
+        self.session = session
+
+    def log_tick(self, record: TickRecord) -> None:
+        contact, cell = self.session.perception.contact, self.session.cell
+        if contact is None or contact.force is None or cell is None or not cell.truth.contacts:
+            return
+        true = max(cell.truth.contacts, key=lambda c: float(np.linalg.norm(c.force_world_n)))
+        force = np.asarray(true.force_world_n)
+        if np.linalg.norm(force) < 5.0 or contact.point is None:  # [N]
+            return
+        self.rows.append(
+            (
+                str(contact.point_source),
+                float(np.linalg.norm(np.asarray(contact.point) - true.point_world_m)),
+                float(np.linalg.norm(contact.force - force) / np.linalg.norm(force)),
+            )
+        )
+
+
+def contact_errors(scenario: str) -> list[tuple[str, float, float]]:
+    errors = ContactErrors()
+    build_simulated_session(load_session_config(scenario), logger=errors).run()
+    return errors.rows
+
+
+def test_the_guiding_hand_is_located_in_the_depth_image_and_its_force_estimated() -> None:
+    """The hand on the tool (link 7, isolated as link 6): seen in the depth image, its point within
+    a few cm and its force within 15 % (before: 16 cm off, on the robot's own noisy pixels, and
+    46 % with a baseline taken while the hand still pushed)."""
+    rows = contact_errors("hand_guiding")
+    seen = [(point, force) for source, point, force in rows if source == "given"]
+    assert len(seen) > 0.9 * len(rows) > 500
+    points, forces = np.array(seen).T
+    assert np.median(points) < 0.05 and np.median(forces) < 0.15  # [m], [-]
+
+
+def test_nobody_in_the_cell_is_no_contact_point_in_the_depth_image() -> None:
+    """The accidental bump is a scripted push with no person in the cell: the depth image has no
+    touching pixels (the robot's own noisy surface is not a person's), so the point is the
+    residual's."""
+    rows = contact_errors("accidental_bump")
+    assert rows and {source for source, _, _ in rows} == {"residual"}

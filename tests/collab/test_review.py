@@ -57,7 +57,13 @@ def test_the_modes_are_those_the_run_went_through_with_their_times_and_causes(
     rrd, summary = run
     timeline = read_timeline(rrd)
     assert [(v.mode, round(v.t, 3), v.cause) for v in timeline.modes] == summary_modes(summary)
-    assert len(summary["modes"]) == 4  # start, start_collaboration, contact, release
+    causes = [m["cause"] for m in summary["modes"]]  # a run worth listing
+    assert causes[:4] == [
+        "start",
+        "start_collaboration (script)",
+        "contact_intentional (contact)",
+        "contact_released (contact)",
+    ]
     text = format_timeline(timeline)
     listed = re.findall(
         r"^\s+(\d+\.\d{3}) s  (\S+)\s+for\s+\d+\.\d{3} s  (\S+ \(\S+\)|start)", text, re.M
@@ -75,8 +81,11 @@ def test_the_duration_and_the_time_in_each_mode_add_up_to_the_run(
     spent = timeline.time_in_mode()
     assert sum(spent.values()) == pytest.approx(summary["sim_time_s"])
     t = [m["t"] for m in summary["modes"]] + [summary["sim_time_s"]]
-    assert spent["physical"] == pytest.approx(t[3] - t[2])
-    assert spent["contactless"] == pytest.approx(t[2] - t[1] + t[4] - t[3])
+    expected: dict[str, float] = {}
+    for mode, start, end in zip(summary["modes"], t, t[1:], strict=False):
+        expected[mode["mode"]] = expected.get(mode["mode"], 0.0) + end - start
+    assert {m: spent[m] for m in expected} == pytest.approx(expected)
+    assert expected["physical"] > 1.0 and expected["contactless"] > 1.0  # [s]
     assert f"{rrd} (hand_guiding): {summary['sim_time_s']:.3f} s\n" in format_timeline(timeline)
 
 

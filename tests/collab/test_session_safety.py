@@ -129,7 +129,5 @@ def test_a_bump_on_the_forearm_while_guiding_is_a_collision() -> None:
         base, duration_s=10.0, contacts=(*base.contacts, push("link_4", 7.62, 0.25, 40.0))
     )
     transitions = modes(run(config))
-    assert "physical -> reflex" in transitions
-    assert (
-        transitions.index("physical -> reflex") == transitions.index("contactless -> physical") + 1
-    )
+    bump = transitions.index("physical -> reflex")  # from guiding, not after it
+    assert bump > 0 and transitions[bump - 1] == "contactless -> physical"

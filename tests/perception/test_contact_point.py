@@ -61,6 +61,22 @@ def test_the_point_is_found_where_six_or_five_joints_fix_the_line_of_action(
     assert np.linalg.norm(estimate.force - force) < 0.1 * np.linalg.norm(force)
 
 
+def test_a_push_through_the_last_axis_is_found_on_the_link_after_the_isolated_one(
+    robot: RobotModel, locator: ContactLocator
+) -> None:
+    """A radial push on the flange (link 7) puts no torque on joint 7, so isolation says link 6;
+    the search goes on to link 7 and finds the point there."""
+    T = robot.link_pose(Q, "link_7")
+    point_link = np.array([0.04, 0.0, 0.12])
+    force = T[:3, :3] @ np.array([-20.0, 0.0, 0.0])  # [N] along the inward normal, to the axis
+    tau = robot.point_jacobian(Q, "link_7", point_link).T @ force
+    assert abs(tau[6]) < 1e-9 and np.abs(tau[:6]).max() > 1.0  # [Nm]
+    estimate = locator.locate(Q, tau, "link_6")
+    assert estimate is not None and estimate.link == "link_7"
+    assert np.linalg.norm(estimate.point - (T[:3, :3] @ point_link + T[:3, 3])) < 0.015  # [m]
+    assert np.linalg.norm(estimate.force - force) < 0.1 * np.linalg.norm(force)
+
+
 def test_with_four_joints_behind_the_link_the_point_is_ambiguous(
     robot: RobotModel, locator: ContactLocator
 ) -> None:
