@@ -294,6 +294,9 @@ class WatchdogConfig:
     skeleton_max_age_s: float = 0.1  # [s]
     audio_timeout_s: float = 0.1  # [s] five 20 ms chunks missed
     clock_tolerance_s: float = 0.0005  # [s] an observation's time may move off the session's
+    # a faulty input is good again only once it has worked this long without a problem (one good
+    # frame between bad ones is a flapping camera, not a camera to resume on)
+    recover_s: float = 0.5  # [s]
 
     def __post_init__(self) -> None:
         _check(
@@ -305,6 +308,7 @@ class WatchdogConfig:
             "watchdog depth_max_age_s and skeleton_max_age_s > 0 [s]",
         )
         _check(0 <= self.depth_min_readings < 1, "watchdog depth_min_readings must be in [0, 1)")
+        _check(math.isfinite(self.recover_s) and self.recover_s >= 0, "watchdog recover_s >= 0 [s]")
         _check(self.clock_tolerance_s > 0, "watchdog clock_tolerance_s must be > 0 [s]")
 
 

@@ -7,7 +7,8 @@ the session's clock, a component that raised (the session reports those: the rob
 the speech backend, a logger). A latched watch stays faulty for the rest of the session.
 `Watchdogs.screen` turns a raw observation into the one perception may see: refused frames
 left out, and the last good joint state in place of one that could not be read or is not
-finite. Leaving the `fault` mode still takes an explicit resume: a watch that is good again only
+finite. A faulty watch is good again once its input has worked for `recover_s` (0.5 s) without a
+problem. Leaving the `fault` mode still takes an explicit resume: a watch that is good again only
 lets the `sensors_ok` guard pass. docs/faults.md has every fault and its limit.
 """
 
@@ -45,33 +46,45 @@ class WatchdogChange:
 
 
 class InputWatch:
-    """One input: faulty from its first problem until it is good again (never, once latched).
+    """One input: faulty from its first problem until it has been good for `recover_s` without a
+    problem (never, once latched).
 
     With a timeout, no good delivery for longer than `timeout_s` is a problem too (counted from
     the first check, so that a stream has its timeout to start).
     """
 
-    def __init__(self, sensor: str, *, timeout_s: float | None = None) -> None:
+    def __init__(
+        self, sensor: str, *, timeout_s: float | None = None, recover_s: float = 0.0
+    ) -> None:
         if timeout_s is not None and not timeout_s > 0:
             raise ValueError(f"watchdog {sensor}: timeout_s must be > 0 [s]")
         self.sensor = sensor
         self.timeout_s = timeout_s
+        self.recover_s = recover_s
         self.faulty = False
         self.latched = False
         self.last_good_t = -math.inf  # [s]
         self._started: float | None = None  # [s] the first check
+        self._good_since: float | None = None  # [s] good without a problem since, while faulty
 
     def good(self, t: float) -> WatchdogChange | None:
         self.last_good_t = t
         if not self.faulty or self.latched:
             return None
+        if self._good_since is None:
+            self._good_since = t
+        if t - self._good_since < self.recover_s - 1e-9:
+            return None
         self.faulty = False
+        self._good_since = None
+        since = f" for {self.recover_s:g} s" if self.recover_s > 0 else ""
         return WatchdogChange(
-            sensor=self.sensor, change=Change.OK, t=t, cause=f"{self.sensor}: good again"
+            sensor=self.sensor, change=Change.OK, t=t, cause=f"{self.sensor}: good again{since}"
         )
 
     def bad(self, t: float, cause: str, *, latched: bool = False) -> WatchdogChange | None:
         self.latched = self.latched or latched
+        self._good_since = None
         if self.faulty:
             return None
         self.faulty = True
@@ -111,11 +124,10 @@ class Watchdogs:
         self.config = config
         self.nq = nq
         load_joint_state_check(nq)
+        recover = config.recover_s
         self.watches: dict[str, InputWatch] = {
-            "robot": InputWatch("robot"),
-            "clock": InputWatch("clock"),
-            "logger": InputWatch("logger"),
-            "perception": InputWatch("perception"),
+            name: InputWatch(name, recover_s=recover)
+            for name in ("robot", "clock", "logger", "perception")
         }
         self._streams: list[InputWatch] = []
         self._depth_check: DepthCheck | None = None
@@ -131,7 +143,7 @@ class Watchdogs:
         if audio:
             self._stream("audio", config.audio_timeout_s)
         if speech:
-            self.watches["speech"] = InputWatch("speech")
+            self.watches["speech"] = InputWatch("speech", recover_s=recover)
         self.changes: list[WatchdogChange] = []  # since the session last took them
         self.faulty: tuple[str, ...] = ()  # the inputs faulty now
         self.joints = initial_joints  # the last good joint state
@@ -139,14 +151,15 @@ class Watchdogs:
         self._last_skeleton_t = -math.inf
 
     def _stream(self, sensor: str, timeout_s: float) -> None:
-        self.watches[sensor] = watch = InputWatch(sensor, timeout_s=timeout_s)
+        watch = InputWatch(sensor, timeout_s=timeout_s, recover_s=self.config.recover_s)
+        self.watches[sensor] = watch
         self._streams.append(watch)
 
     # --- what the session reports ------------------------------------------------------------
 
     def failed(self, sensor: str, t: float, cause: str, *, latched: bool = False) -> None:
         # a source may report a stream the session does not watch: it is watched from then on
-        watch = self.watches.setdefault(sensor, InputWatch(sensor))
+        watch = self.watches.setdefault(sensor, InputWatch(sensor, recover_s=self.config.recover_s))
         self._note(watch.bad(t, cause, latched=latched))
 
     def worked(self, sensor: str, t: float) -> None:

@@ -2,15 +2,16 @@
 
 Each case runs the default cell (the arm on its pick-and-place task, a person standing at the
 table, the depth camera, the tracker; a microphone for the audio faults, and the speech backend
-on it for the speech fault) for 1.75 s with one scripted fault from 0.6 s to 1.0 s, a `resume`
-while it lasts and one after it. It passes when the session
+on it for the speech fault) for 2.1 s with one scripted fault from 0.6 s to 1.0 s, a `resume`
+while it lasts, one 0.2 s after it (the input has not worked for `recover_s` = 0.5 s yet) and
+one 0.6 s after it. It passes when the session
 
 - raised nothing and ran every tick, with no fault before the scripted one;
 - saw it within its bound (`detection_bound_s`; depth: two frame periods);
 - went to `fault` at once with the watchdog's cause, and braked the arm to rest within
   STOP_WITHIN_S, jerk-limited (no joint's jerk over its limit), staying at rest;
-- refused the `resume` while the fault lasted and took the one after it (a latched fault
-  refuses both);
+- refused the `resume` while the fault lasted and the one while the input recovered, and took
+  the one after it (a latched fault refuses all three);
 
 or, for the tracker that sees nobody (`human_lost`), when collaboration started before the
 fault ended within its bound and the task went on.
@@ -35,9 +36,10 @@ from collab.sources import Sink
 AT_S = 0.6  # [s] the fault begins (the arm is on its way to the first waypoint)
 FOR_S = 0.4  # [s] and lasts this long
 RESUME_DURING_S = 0.8  # [s] a resume while it lasts: refused
-RESUME_AFTER_S = 1.3  # [s] a resume after it: taken (unless latched)
+RESUME_RECOVERING_S = 1.2  # [s] one before the input has worked for recover_s: refused
+RESUME_AFTER_S = 1.6  # [s] a resume after it: taken (unless latched)
 START_COLLABORATION_S = 0.3  # [s] the human_lost case collaborates first
-END_S = 1.75  # [s] of simulated time
+END_S = 2.1  # [s] of simulated time
 STOP_WITHIN_S = 0.5  # [s] after detection the arm is at rest
 REST_RAD_S = 1e-3  # [rad/s] every joint slower than this is at rest
 MOVING_RAD_S = 0.02  # [rad/s] a joint this fast when the fault is seen: there is something to stop
@@ -77,7 +79,8 @@ def case_config(fault: FaultKind) -> SessionConfig:
         events = (ScriptedEvent(t_s=START_COLLABORATION_S, event="start_collaboration"),)
     else:
         events = tuple(
-            ScriptedEvent(t_s=t, event="resume") for t in (RESUME_DURING_S, RESUME_AFTER_S)
+            ScriptedEvent(t_s=t, event="resume")
+            for t in (RESUME_DURING_S, RESUME_RECOVERING_S, RESUME_AFTER_S)
         )
     speech: tuple[UtteranceConfig, ...] = ()
     if fault.sensor in ("audio", "speech"):
@@ -201,6 +204,11 @@ def _sensor_fault(
     refused = {(r["event"], r["t"]) for r in summary["refused"]}
     if ("resume", RESUME_DURING_S) not in refused:
         problems.append(f"the resume at {RESUME_DURING_S} s, during the fault, was not refused")
+    if ("resume", RESUME_RECOVERING_S) not in refused:
+        problems.append(
+            f"the resume at {RESUME_RECOVERING_S} s, before the input had worked for recover_s, "
+            "was not refused"
+        )
     resumed = [m for m in modes if m["cause"] == "resume (script)"]
     if fault.latched:
         if resumed or ("resume", RESUME_AFTER_S) not in refused:
@@ -209,7 +217,7 @@ def _sensor_fault(
         problems.append(f"no resume at {RESUME_AFTER_S} s after the fault: modes {_modes(modes)}")
     detail = (
         f"{first['cause']}; at rest {1e3 * stop.rest_after_s:.0f} ms later, max jerk "
-        f"{stop.jerk_share:.0%} of the limit; resume refused during it, "
+        f"{stop.jerk_share:.0%} of the limit; resume refused during it and while it recovered, "
         + ("refused after it (latched)" if fault.latched else "taken after it")
     )
     return _result(config.name, problems, after_s, detail)

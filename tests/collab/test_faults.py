@@ -78,7 +78,7 @@ def test_a_fault_and_its_cause_reach_the_recording(tmp_path: Path) -> None:
     assert ("fault", "fault: depth: a frame taken at 0.600 s refused: readings in 0.0 % of the "
             "pixels (fewer than 5 %): the camera sees nothing") in lines  # fmt: skip
     assert ("mode", "mode coexistence -> fault: sensor_fault (watchdog)") in lines
-    assert ("fault", "fault over: depth: good again") in lines
+    assert ("fault", "fault over: depth: good again for 0.5 s") in lines
     assert ("mode", "mode fault -> coexistence: resume (script)") in lines
     truth = [(e.kind, e.label) for e in recording.truth_events]
     assert ("fault", "depth") in truth

@@ -76,6 +76,23 @@ def test_a_silent_stream_is_faulty_past_its_timeout_and_good_at_its_next_deliver
     assert back is not None and back.change is Change.OK and not watch.faulty
 
 
+def test_a_flapping_camera_is_good_again_only_after_recover_s_of_good_frames() -> None:
+    """One bad frame in three: every good frame between is let through, but the watch stays
+    faulty (sensors_ok fails) until the camera has worked for recover_s without a problem."""
+    dogs = watchdogs(recover_s=0.5)
+    nan = np.full((24, 32), np.nan, np.float32)
+    for k in range(30):  # 1 s at 30 Hz
+        t = k / 30
+        observe(dogs, t, depth=frame(t, nan if k % 3 == 1 else None))
+        assert ("depth" in dogs.faulty) is (k > 0)
+    for k in range(30, 45):  # then only good frames: good again 0.5 s after the last bad one
+        t = k / 30
+        observe(dogs, t, depth=frame(t))
+        assert ("depth" in dogs.faulty) is (t - 29 / 30 < 0.5 - 1e-9), t
+    [*_, back] = dogs.take()
+    assert back.change is Change.OK and back.cause == "depth: good again for 0.5 s"
+
+
 def test_a_latched_watch_stays_faulty() -> None:
     watch = InputWatch("logger")
     assert watch.bad(1.0, "logger: full", latched=True) is not None
@@ -96,7 +113,7 @@ def test_a_latched_watch_stays_faulty() -> None:
     ],
 )
 def test_a_corrupt_depth_image_is_refused_with_its_reason(corrupt, reason: str) -> None:  # type: ignore[no-untyped-def]
-    dogs = watchdogs()
+    dogs = watchdogs(recover_s=0.0)  # good again at once (the wait: test_a_flapping_...)
     assert observe(dogs, 0.0, depth=frame(0.0)).depth is not None and dogs.faulty == ()
     bad = frame(0.034, corrupt(image(34)))
     assert observe(dogs, 0.034, depth=bad).depth is None
@@ -152,7 +169,7 @@ def test_an_observation_off_the_clock_is_refused_whole() -> None:
 
 
 def test_a_joint_state_not_finite_is_replaced_by_the_last_good_one() -> None:
-    dogs = watchdogs()
+    dogs = watchdogs(recover_s=0.0)
     observe(dogs, 0.0, joints=joints(0.1))
     nan = JointState(q=np.full(7, np.nan), dq=np.zeros(7), tau=np.zeros(7))
     raw = Observation(t=0.001, tick=1, joints=nan, depth=frame(0.001))
@@ -168,7 +185,7 @@ def test_a_joint_state_not_finite_is_replaced_by_the_last_good_one() -> None:
 def test_a_device_error_of_the_audio_stream_drops_its_chunks_and_is_a_fault() -> None:
     from speech.audio import AudioChunk
 
-    dogs = watchdogs()
+    dogs = watchdogs(recover_s=0.0)
     chunk = AudioChunk(t=0.0, samples=np.zeros(320, np.int16))
     error = StreamError(sensor="audio", message="OSError: device unplugged")
     assert observe(dogs, 0.02, audio=(chunk,), errors=(error,)).audio == ()
