@@ -24,7 +24,9 @@ class Reflex:
     reflex holds once it is reached, so the bound holds within the little the safety filter
     needs to brake from there; `done` then turns true once the reference is at rest, or
     settle_s after the hold began (the safety filter's repulsion from a person nearby may keep
-    it moving) (the session fires reflex_done). Without any contact percept it only holds.
+    it moving) (the session fires reflex_done). Without any contact percept it only holds. A
+    collision during the reflex starts it again (the session initialises it anew): each onset
+    moves the robot up to distance_m from where it is then.
     """
 
     name = "reflex"

@@ -22,8 +22,14 @@ from behaviours.contactless import ContactlessConfig
 from collab.checks import require as _check
 from collab.faults import SENSORS as FAULT_SENSORS
 from collab.faults import kinds as fault_kinds
-from collab.fusion import GESTURE_COMMAND_NAMES, FusionConfig
+from collab.fusion import GESTURE_COMMAND_NAMES, GESTURE_COMMANDS, FusionConfig
 from collab.modes import EVENTS
+from collab.recording_files import (
+    CALIBRATION_TOML,
+    GESTURE_TEMPLATES_JSON,
+    TRACK_CSV,
+    VOCABULARY_TOML,
+)
 from collab.sim.settings import (
     CameraConfig,
     ContactConfig,
@@ -209,7 +215,17 @@ class CollaborationConfig:
                 gesture not in mapping,
                 f"collaboration gesture_commands: gesture {gesture!r} appears twice",
             )
+            _check(
+                gesture not in GESTURE_COMMANDS,
+                f"collaboration gesture_commands: {gesture!r} is a built-in gesture, with its own "
+                f"command ({GESTURE_COMMANDS.get(gesture)}); name an enrolled gesture",
+            )
             mapping[gesture] = command
+        _check(
+            not mapping or bool(self.gesture_templates),
+            "collaboration gesture_commands name enrolled gestures: gesture_templates names "
+            "none (the file `collab gestures enrol` writes)",
+        )
         return mapping
 
 
@@ -448,10 +464,10 @@ def scenario_path(name_or_path: str | None) -> Path:
 #: body description (its URDF is named inside it) and a vosk model (a folder of hundreds of MB);
 #: nor the utterances' WAVs (their audio is in audio.wav).
 NAMED_FILES: tuple[tuple[str, str, str], ...] = (
-    ("human", "track", "person_track.csv"),
-    ("collaboration", "contact_calibration", "contact_calibration.toml"),
-    ("collaboration", "gesture_templates", "gesture_templates.json"),
-    ("voice", "vocabulary", "vocabulary.toml"),
+    ("human", "track", TRACK_CSV),
+    ("collaboration", "contact_calibration", CALIBRATION_TOML),
+    ("collaboration", "gesture_templates", GESTURE_TEMPLATES_JSON),
+    ("voice", "vocabulary", VOCABULARY_TOML),
 )
 
 
@@ -469,6 +485,8 @@ def with_named_files(config: SessionConfig, folder: Path, where: str) -> Session
         value = getattr(table, key)
         if value:
             found = _beside(folder, value, f"{where}: {section}: {key}")
+            if (section, key) in {(s, k) for s, k, _ in NAMED_FILES} and not found.is_file():
+                raise CollabError(f"{where}: [{section}] {key}: cannot read {found}: No such file")
             sections[section] = dataclasses.replace(table, **{key: str(found)})
     speech = tuple(
         dataclasses.replace(u, wav=str(_beside(folder, u.wav, f"{where}: speech: wav")))

@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from perception.errors import CollabError
+
+if TYPE_CHECKING:
+    from perception.skeleton import SkeletonTrack
 
 DEFAULT_TEMPLATES = Path("gestures.json")
 
@@ -24,11 +28,15 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description=(
             "Enrol gesture NAME from skeleton CSVs (Kinect CSV or the project's skeleton.csv, "
             ".gz or plain), each holding one performance of it, into a template file (JSON, "
-            "see docs/gestures.md). An existing file keeps its other gestures; NAME is replaced."
+            "see docs/gestures.md). A recording's folder, or the skeleton.csv in one, is put "
+            "in the world frame by the recording's camera pose. An existing file keeps its "
+            "other gestures; NAME is replaced."
         ),
     )
     enrol.add_argument("name", metavar="NAME", help="the gesture's name (not a built-in's)")
-    enrol.add_argument("files", nargs="+", type=Path, metavar="FILES", help="example recordings")
+    enrol.add_argument(
+        "files", nargs="+", type=Path, metavar="FILES", help="example files or recording folders"
+    )
     enrol.add_argument(
         "--out",
         type=Path,
@@ -40,9 +48,48 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--frame",
         choices=("kinect", "zup"),
         default="kinect",
-        help="the files' frame: the Kinect's skeleton space (y up) or already z-up (kinect)",
+        help="the files' frame: the Kinect's skeleton space, y up (default: kinect), or already "
+        "z up; not used for a recording's skeleton.csv, which its camera pose puts in W",
     )
     enrol.set_defaults(handler=run_enrol)
+
+
+def _example_track(given: Path, frame: str) -> tuple[Path, SkeletonTrack]:
+    """The example's file and its track, z up: a recording's skeleton.csv (or its folder) put
+    in W by the recording's camera pose, another file by --frame. Refused when its hips-to-head
+    line is not within 45 deg of up in that frame (a file in the other frame than --frame says,
+    which would enrol a gesture of arms lying sideways)."""
+    import numpy as np
+
+    from collab.recording import Recording
+    from perception.skeleton import Joint, T_camera_kinect, T_zup_kinect, read_skeleton_csv
+
+    path = given / "skeleton.csv" if given.is_dir() else given
+    track = read_skeleton_csv(path)
+    camera = None
+    if path.name == "skeleton.csv" and (path.parent / "session.toml").is_file():
+        camera = Recording.open(path.parent).camera()
+    if camera is not None:
+        track = track.transformed(camera.T_world_camera @ T_camera_kinect, "world")
+        how = "put in W by its recording's camera pose"
+    elif frame == "kinect":
+        track = track.transformed(T_zup_kinect, "zup")
+        how = "read as --frame kinect (y up)"
+    else:
+        how = "read as --frame zup"
+    seen = track.tracked
+    if seen.any():
+        spine = track.positions[seen, Joint.HEAD] - track.positions[seen, Joint.HIP_CENTER]
+        length = np.maximum(np.linalg.norm(spine, axis=1), 1e-9)
+        upright = float(np.median(spine[:, 2] / length))  # cos of the angle from up
+        if upright < np.cos(np.radians(45.0)):
+            raise CollabError(
+                f"{path}: {how}, the body is not upright (hips to head "
+                f"{np.degrees(np.arccos(np.clip(upright, -1, 1))):.0f} deg from up): is the "
+                "file in the other frame? (--frame kinect: the Kinect's skeleton space, y up; "
+                "--frame zup: z up)"
+            )
+    return path, track
 
 
 def run_enrol(args: argparse.Namespace) -> int:
@@ -53,7 +100,6 @@ def run_enrol(args: argparse.Namespace) -> int:
         write_templates,
     )
     from perception.gestures import BUILT_IN
-    from perception.skeleton import T_zup_kinect, read_skeleton_csv
 
     if not re.fullmatch(r"[a-z][a-z0-9_]*", args.name):
         raise CollabError(
@@ -64,14 +110,19 @@ def run_enrol(args: argparse.Namespace) -> int:
         raise CollabError(f"{args.name!r} is a built-in gesture; built-in: {', '.join(BUILT_IN)}")
     if len(args.files) < 3:
         raise CollabError(f"enrolling {args.name!r} needs at least 3 example files")
+    resolved = [f.resolve() for f in args.files]
+    twice = [f for i, f in enumerate(args.files) if resolved[i] in resolved[:i]]
+    if twice:
+        raise CollabError(
+            f"{twice[0]} is given twice: enrolling needs different performances (the threshold "
+            "comes from how far they are apart)"
+        )
     if args.out.parent and not args.out.parent.exists():
         raise CollabError(f"--out {args.out}: folder {args.out.parent} does not exist")
     kept = read_templates(args.out) if args.out.exists() else ()
     examples = []
-    for path in args.files:
-        track = read_skeleton_csv(path)
-        if args.frame == "kinect":
-            track = track.transformed(T_zup_kinect, "zup")
+    for given in args.files:
+        path, track = _example_track(given, args.frame)
         try:
             examples.append(example_from_track(track))
         except ValueError as exc:

@@ -20,6 +20,7 @@ from collab.recording_files import (
     AUDIO_CSV,
     AUDIO_RATE_HZ,
     AUDIO_WAV,
+    COPIED_FILES,
     DEPTH_COLUMNS,
     DEPTH_CSV,
     DEPTH_DIR,
@@ -337,6 +338,7 @@ def check_recording_folder(directory: Path, *, overwrite: bool) -> tuple[list[Pa
     known = {name for files in STREAM_FILES.values() for name in files} | {
         SESSION_TOML,
         SUMMARY_JSON,
+        *COPIED_FILES,
     }
     depth = directory / DEPTH_DIR
     depth_files = sorted(depth.iterdir()) if depth.is_dir() else []

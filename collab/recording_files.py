@@ -32,6 +32,12 @@ DEPTH_CSV = "depth.csv"
 EVENTS_CSV = "events.csv"
 TIMELINE_CSV = "timeline.csv"
 SUMMARY_JSON = "summary.json"
+# copies of the files the scenario named (collab.config.NAMED_FILES)
+TRACK_CSV = "person_track.csv"
+CALIBRATION_TOML = "contact_calibration.toml"
+GESTURE_TEMPLATES_JSON = "gesture_templates.json"
+VOCABULARY_TOML = "vocabulary.toml"
+COPIED_FILES = (TRACK_CSV, CALIBRATION_TOML, GESTURE_TEMPLATES_JSON, VOCABULARY_TOML)
 
 SKELETON_TICKS_COLUMNS = ("tick", "t")
 AUDIO_COLUMNS = ("t", "sample", "count")

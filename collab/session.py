@@ -226,22 +226,24 @@ class Session:
         events += self._due_events(t)
         events += self.decisions.events(mode, percepts, self.perception, self._behaviour)
         self._notes(self.decisions.notes, tick, t)
-        behaviour_commands: list[Command] = []
         for command in commands:
             self._commands.append(
                 {"t": round(command.t, 3), "name": command.name, "inputs": list(command.inputs)}
             )
-            if command.name in MODE_COMMANDS:
-                event = self._mode_event(command, mode, tick, t)
-                if event is not None:
-                    events.append(event)
-            else:
-                behaviour_commands.append(command)
         for event in events:
             if event.name == "taken":
                 self._contactless(ContactlessCommand(name="taken"), percepts, tick, event.source)
             else:
                 self._fire(event, percepts, tick)
+        # the commands after the tick's other events, each read against the mode it meets
+        behaviour_commands: list[Command] = []
+        for command in commands:
+            if command.name in MODE_COMMANDS:
+                asked = self._mode_event(command, tick, t)
+                if asked is not None:
+                    self._fire(asked, percepts, tick)
+            else:
+                behaviour_commands.append(command)
         for command in behaviour_commands:
             self._contactless(self._contactless_command(command), percepts, tick, command.sources)
         task_command = self._behaviour.update(percepts)
@@ -289,12 +291,17 @@ class Session:
             )
         )
 
-    def _mode_event(self, command: Command, mode: Mode, tick: int, t: float) -> Event | None:
-        """The mode event a command asks for; None, and logged, when its input came before the
-        mode last changed (a "resume" said during the reflex it would end), unless it is `stop`.
-        Outside collaboration, stop_collaboration is asking the robot to stop: `stop`."""
+    def _mode_event(self, command: Command, tick: int, t: float) -> Event | None:
+        """The mode event a command asks for in the mode it meets. Outside collaboration,
+        stop_collaboration is asking the robot to stop: `stop`. None, and logged, when its
+        input came before the mode last changed (a "resume" said during the reflex it would
+        end, even when the reflex ends in this tick), unless it is `stop`."""
         changes = self.machine.changes
+        mode = self.machine.mode
         name = command.name
+        if name == "stop_collaboration" and mode not in COLLABORATING:
+            self.logger.log_text(t, tick, f"command {name} in {mode.value}: stop")
+            name = "stop"
         if name != "stop" and changes and command.input_t < changes[-1].t:
             self.logger.log_text(
                 t,
@@ -304,9 +311,6 @@ class Session:
                 f"{changes[-1].t:.2f} s",
             )
             return None
-        if name == "stop_collaboration" and mode not in COLLABORATING:
-            self.logger.log_text(t, tick, f"command {name} in {mode.value}: stop")
-            name = "stop"
         data = {"inputs": "; ".join(command.inputs)}
         return Event(name=name, source=command.sources, t=t, data=data)
 
@@ -504,11 +508,9 @@ def load_robot(model: str) -> RobotModel:
     )
 
 
-def _gesture_recognizer(collaboration: CollaborationConfig) -> GestureRecognizer | None:
-    """The built-ins and the enrolled gestures of `gesture_templates`, each enrolled gesture
-    named in gesture_commands; None with gestures off."""
-    if not collaboration.gestures:
-        return None
+def _enrolled(collaboration: CollaborationConfig) -> tuple[GestureTemplate, ...]:
+    """The templates of `gesture_templates`, every gesture gesture_commands names among them
+    (checked whether or not a person is there to make them)."""
     templates: tuple[GestureTemplate, ...] = ()
     if collaboration.gesture_templates:
         templates = read_templates(collaboration.gesture_templates)
@@ -520,6 +522,15 @@ def _gesture_recognizer(collaboration: CollaborationConfig) -> GestureRecognizer
                 f"collaboration gesture_commands: {gesture!r} is not an enrolled gesture of "
                 f"gesture_templates (enrolled: {enrolled}); built-ins have their own commands"
             )
+    return templates
+
+
+def _gesture_recognizer(
+    collaboration: CollaborationConfig, templates: tuple[GestureTemplate, ...]
+) -> GestureRecognizer | None:
+    """The built-ins and the enrolled gestures; None with gestures off."""
+    if not collaboration.gestures:
+        return None
     try:
         return GestureRecognizer(templates=templates)
     except ValueError as exc:  # a template named as a built-in
@@ -629,6 +640,7 @@ def build_simulated_session(
         default_calibration_path(config.robot.model)
     )
     calibration = load_contact_calibration(calibration_path)
+    templates = _enrolled(config.collaboration)
     try:
         estimator = ContactEstimator(robot=robot, calibration=calibration, period_s=config.period_s)
     except CollabError as exc:
@@ -639,7 +651,7 @@ def build_simulated_session(
         robot=robot, config=config.perception, collaboration=config.collaboration,
         background=background, contact=estimator,
         camera=camera,
-        recognizer=_gesture_recognizer(config.collaboration) if skeletons else None,
+        recognizer=_gesture_recognizer(config.collaboration, templates) if skeletons else None,
     )  # fmt: skip
     if isinstance(perception, FaultyPerception):
         perception.scripted(faults)

@@ -23,7 +23,21 @@ from collab.recording_files import (
 )
 
 #: The kinds the session writes (documented in docs/recording-format.md).
-TIMELINE_KINDS = ("mode", "gesture", "voice", "fusion", "contact", "fault", "task")
+#: a line's kind is the first word of its text (collab/recorder.py); these are the session's
+TIMELINE_KINDS = (
+    "mode",
+    "gesture",
+    "voice",
+    "fusion",
+    "command",
+    "event",
+    "refused",
+    "contact",
+    "contactless",
+    "fault",
+    "task",
+    "note",
+)
 
 
 @dataclass(frozen=True, kw_only=True)

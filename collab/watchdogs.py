@@ -96,7 +96,10 @@ class InputWatch:
         if self._started is None:
             self._started = t
         since = max(self.last_good_t, self._started)
-        if self.faulty or t - since <= self.timeout_s:
+        if t - since <= self.timeout_s:
+            return None
+        if self.faulty:  # silent while it recovers: its recovery starts again
+            self._good_since = None
             return None
         last = "never" if self.last_good_t == -math.inf else f"last at {self.last_good_t:.3f} s"
         return self.bad(t, f"{self.sensor}: nothing good for {t - since:.3f} s ({last})")

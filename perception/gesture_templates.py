@@ -325,6 +325,8 @@ class TemplateDetector:
             if body.t - self._last_seen_t > tpl.max_gap_s:
                 self.reset()
             return None
+        if body.t - self._last_seen_t > tpl.max_gap_s:  # a longer gap (even with no frames in
+            self.reset()  # it at all: a stream that stopped) restarts the matching
         missed = 0  # frames the tracker lost since the last one seen, at the template's rate
         if math.isfinite(self._last_seen_t):
             missed = round((body.t - self._last_seen_t) * tpl.rate_hz) - 1

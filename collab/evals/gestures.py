@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,9 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--map",
-        default=DEFAULT_MAP,
+        action="append",
         metavar="G1=start,...",
-        help=f"labels scored as recognizer classes; other labels are negatives ({DEFAULT_MAP})",
+        help="labels scored as recognizer classes, comma-separated or one --map each; other "
+        f"labels are negatives ({DEFAULT_MAP})",
     )
     parser.add_argument(
         "--tolerance-s",
@@ -62,14 +64,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_map(text: str, valid: Sequence[str]) -> dict[str, str]:
-    """`G1=start,G9=stop` -> {"G1": "start", "G9": "stop"}, classes checked against `valid`."""
-    mapping = {}
+    """`G1=start,G9=stop` -> {"G1": "start", "G9": "stop"}, classes checked against `valid`;
+    a label given twice is an error."""
+    mapping: dict[str, str] = {}
     for item in filter(None, (part.strip() for part in text.split(","))):
         label, sep, name = (s.strip() for s in item.partition("="))
         if not sep or not label or not name:
             raise CollabError(f"--map {text!r}: {item!r} is not LABEL=CLASS (e.g. G1=start)")
         if name not in valid:
             raise CollabError(f"--map: class {name!r} is not a gesture; valid: {', '.join(valid)}")
+        if label in mapping:
+            raise CollabError(
+                f"--map: label {label!r} is mapped twice ({mapping[label]}, {name}); one class "
+                "a label"
+            )
         mapping[label] = name
     if not mapping:
         raise CollabError(f"--map {text!r}: no LABEL=CLASS pairs (e.g. {DEFAULT_MAP})")
@@ -119,9 +127,11 @@ def evaluate(
     total = Score()
     frames = 0
     busy_s = 0.0  # [s] spent in recognizer.update
+    seen: set[str] = set()  # the labels the tagstreams hold
     for sequence in sequences:
         track = read_skeleton_csv(sequence.csv).transformed(T_zup_kinect, "zup")
         labels = [(tag.t, tag.gesture) for tag in read_tagstream(sequence.tagstream)]
+        seen.update(label for _, label in labels)
         skeletons = [track[i] for i in range(len(track))]
         recognizer = GestureRecognizer(config, templates=templates)
         detections = []
@@ -139,6 +149,7 @@ def evaluate(
             tolerance_s=tolerance_s,
         )
     return {
+        "labels_not_found": sorted(set(class_map) - seen),  # mapped, in no tagstream
         "classes": {
             name: {
                 "precision": counts.precision,
@@ -195,12 +206,19 @@ def run(args: argparse.Namespace) -> int:
         from perception.gesture_templates import read_templates
 
         templates = tuple(read_templates(args.templates))
-    class_map = parse_map(args.map, (*BUILT_IN, *(t.name for t in templates)))
+    text = ",".join(args.map) if args.map else DEFAULT_MAP
+    class_map = parse_map(text, (*BUILT_IN, *(t.name for t in templates)))
     results = evaluate(
         find_sequences(args.paths),
         class_map=class_map,
         tolerance_s=args.tolerance_s,
         templates=templates,
     )
+    for label in results["labels_not_found"]:  # a typo (g4 for G4) scores every detection FP
+        print(
+            f"collab: warning: --map label {label!r} is in none of the tagstreams "
+            "(labels are case-sensitive: G1, G9, ...)",
+            file=sys.stderr,
+        )
     print(json.dumps(results, indent=2) if args.json else format_table(results))
     return 0

@@ -75,6 +75,9 @@ def test_the_files_a_scenario_names_are_found_beside_it(
         '[voice]\nvocabulary = "../words.toml"\nvosk_model = "model"\n'
         '[[speech]]\nat_s = 1.0\nwav = "voice/hello.wav"\n'
     )
+    for name in ("arms/mine.toml", "person.csv", "cal.toml", "g.json", "../words.toml"):
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).touch()  # a named file must be there (read later, when used)
     monkeypatch.chdir(tmp_path / "..")  # not where the scenario is
     config = load_session_config(str(folder / "scenario.toml"))
     assert config.robot.model == str(folder / "arms" / "mine.toml")
@@ -86,3 +89,9 @@ def test_the_files_a_scenario_names_are_found_beside_it(
     assert config.speech[0].wav == str(folder / "voice" / "hello.wav")
     shipped = load_session_config("coexistence")  # a shipped model's name is no path
     assert shipped.robot.model == "lwr4" and shipped.voice.vocabulary == ""
+
+
+def test_a_named_file_that_is_not_there_is_an_error_naming_its_key(tmp_path: Path) -> None:
+    (tmp_path / "scenario.toml").write_text('[voice]\nvocabulary = "words.toml"\n')
+    with pytest.raises(CollabError, match=r"\[voice\] vocabulary: cannot read .*words\.toml"):
+        load_session_config(str(tmp_path / "scenario.toml"))

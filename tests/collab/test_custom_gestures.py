@@ -128,7 +128,7 @@ def test_a_recording_keeps_the_template_file_and_replays_from_elsewhere(
     ("commands", "message"),
     [
         ('"square=stop"', "'square' is not an enrolled gesture of gesture_templates"),
-        ('"stop=resume"', "'stop' is not an enrolled gesture"),
+        ('"stop=resume"', "'stop' is a built-in gesture, with its own command"),
         ('"circle=point"', "command 'point'; a gesture can ask for"),
         ('"circle"', "is not NAME=COMMAND"),
         ('"circle=stop", "circle=resume"', "gesture 'circle' appears twice"),
@@ -139,3 +139,67 @@ def test_a_wrong_gesture_command_is_a_clear_error(cell: Path, commands: str, mes
     (cell / "wrong.toml").write_text(scenario)
     with pytest.raises(CollabError, match=message):
         build_simulated_session(load_session_config(str(cell / "wrong.toml")))
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        # checked whatever else the scenario says: gestures off, nobody in the cell
+        (
+            '[collaboration]\ngestures = false\ngesture_commands = ["stop=resume"]',
+            "'stop' is a built-in gesture",
+        ),
+        ('[collaboration]\ngesture_commands = ["circle=stop"]', "gesture_templates names none"),
+        (
+            '[collaboration]\ngesture_templates = "gestures.json"\n'
+            'gesture_commands = ["square=stop"]',
+            "'square' is not an enrolled gesture",
+        ),
+        ('[collaboration]\ngesture_templates = "nowhere.json"', r"cannot read .*nowhere\.json"),
+    ],
+)
+def test_gesture_settings_are_checked_without_a_person_too(
+    cell: Path, text: str, message: str
+) -> None:
+    (cell / "nobody.toml").write_text(text + "\n")
+    with pytest.raises(CollabError, match=message):
+        build_simulated_session(load_session_config(str(cell / "nobody.toml")))
+
+
+def test_a_recording_with_copies_can_be_overwritten(cell: Path, tmp_path: Path) -> None:
+    folder = str(tmp_path / "rec")
+    run = ["run", str(cell / "circle.toml"), "--duration", "1", "--quiet", "--record", folder]
+    assert main(run) == 0 and (tmp_path / "rec" / "gesture_templates.json").is_file()
+    assert main([*run, "--overwrite"]) == 0  # its copies are a recording's files
+
+
+def test_a_gesture_enrolled_from_recorded_sessions_is_recognised_in_a_session(
+    cell: Path, tmp_path: Path
+) -> None:
+    """Three sessions of the person drawing the circle, recorded; enrolled from the recording
+    folders (the skeletons put in W by their camera pose, which looks down at the cell): a
+    fourth session, another seed of the tracker's noise, is stopped by it."""
+    for seed in (1, 2, 3):
+        scenario = (cell / "circle.toml").read_text().replace('name = "circle"', f"seed = {seed}")
+        (cell / f"seed{seed}.toml").write_text(scenario)
+        record = ["run", str(cell / f"seed{seed}.toml"), "--quiet"]
+        assert main([*record, "--record", str(tmp_path / f"rec{seed}")]) == 0
+    out = str(tmp_path / "recorded.json")
+    folders = [str(tmp_path / f"rec{seed}") for seed in (1, 2, 3)]
+    assert main(["gestures", "enrol", "loop", *folders, "--out", out]) == 0
+    scenario = (cell / "circle.toml").read_text().replace('name = "circle"', "seed = 4")
+    scenario = scenario.replace('"gestures.json"', f'"{out}"').replace("circle=stop", "loop=stop")
+    (cell / "seed4.toml").write_text(scenario)
+    summary = build_simulated_session(load_session_config(str(cell / "seed4.toml"))).run()
+    assert [m["mode"] for m in summary.to_json_dict()["modes"]] == ["coexistence", "stopped"]
+
+
+def test_examples_in_the_other_frame_than_frame_says_are_refused(
+    cell: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The z-up examples read as the Kinect's y-up space lie on their side: refused, where they
+    would have enrolled a template with a threshold that matches anything."""
+    examples = [str(cell / f"example_{i}.csv") for i in range(3)]
+    out = str(cell / "sideways.json")
+    assert main(["gestures", "enrol", "circle", *examples, "--out", out]) == 2
+    assert "the body is not upright (hips to head 90 deg from up)" in capsys.readouterr().err

@@ -104,6 +104,20 @@ def test_a_map_to_an_unknown_class_is_an_error(
         parse_map("G1:start", ["start"])
 
 
+def test_the_map_is_given_in_pieces_each_label_once_and_a_label_not_found_is_warned(
+    recordings: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = ["eval", "gestures", str(recordings), "--json"]
+    assert main([*run, "--map", "G1=start", "--map", "G9=stop,g4=wave"]) == 0
+    out = capsys.readouterr()
+    result = json.loads(out.out)
+    assert set(result["classes"]) == {"start", "stop", "wave"}
+    assert result["labels_not_found"] == ["g4"]  # a typo: the label is G4
+    assert "--map label 'g4' is in none of the tagstreams" in out.err
+    assert main([*run, "--map", "G1=start,G1=stop"]) == 2
+    assert "label 'G1' is mapped twice (start, stop)" in capsys.readouterr().err
+
+
 def test_a_recording_without_labels_is_an_error(tmp_path: Path) -> None:
     (tmp_path / "a.csv").write_text("")
     with pytest.raises(CollabError, match=r"a\.csv: no labels beside it"):
@@ -127,6 +141,7 @@ def test_enrol_writes_a_template_file_the_recognizer_reads(
     assert main(["gestures", "enrol", "stop", *files, "--out", str(out)]) == 2
     assert "'stop' is a built-in gesture" in capsys.readouterr().err
     assert main(["gestures", "enrol", "x", *files[:2], "--out", str(out)]) == 2
+    assert main(["gestures", "enrol", "x", *files[:2], files[0], "--out", str(out)]) == 2  # twice
     for bad in (" ", "Goggles-1"):
         assert main(["gestures", "enrol", bad, *files, "--out", str(out)]) == 2
         assert "lower-case letters, digits and _" in capsys.readouterr().err

@@ -104,8 +104,27 @@ def test_a_resume_said_before_the_robot_stopped_is_dropped() -> None:
     assert any("command resume (voice) dropped: its input at" in text for _, text in lines)
 
 
-def test_the_stop_gesture_outside_collaboration_stops_the_robot() -> None:
-    """Hands on the head in coexistence: stop_collaboration has nothing to end, it is `stop`."""
+def test_a_resume_issued_in_the_tick_the_reflex_ends_is_dropped() -> None:
+    """ "resume" said during the reflex, its command due in the very tick reflex_done fires: it
+    is read against the mode it meets (stopped, since after its input), and dropped."""
+    base = load_session_config("accidental_bump")
+    config = dataclasses.replace(
+        base,
+        duration_s=6.0,
+        events=(),
+        contacts=(dataclasses.replace(base.contacts[0], onset_s=4.011),),
+        speech=(UtteranceConfig(at_s=3.87, wav=str(VOICE / "resume.wav")),),
+    )
+    lines = run(config)
+    assert modes(lines) == ["coexistence -> reflex", "reflex -> stopped"]
+    stopped = next(t for t, text in lines if text == "reflex -> stopped")
+    [(dropped, _)] = [(t, x) for t, x in lines if x.startswith("command resume (voice) dropped")]
+    assert dropped == stopped  # the same tick
+
+
+def stop_gesture(events: tuple[ScriptedEvent, ...] = ()) -> list[tuple[float, str]]:
+    """The coexistence cell; the person walks up and puts the hands on the head (the stop
+    gesture, its action point at 4.93 s, its command due 0.4 s later)."""
     base = load_session_config("coexistence")
     human = dataclasses.replace(
         base.human,
@@ -117,10 +136,26 @@ def test_the_stop_gesture_outside_collaboration_stops_the_robot() -> None:
             MotionConfig(kind="stand", duration_s=1.5),
         ),
     )
-    lines = run(dataclasses.replace(base, duration_s=8.0, human=human))
+    return run(dataclasses.replace(base, duration_s=8.0, human=human, events=events))
+
+
+def test_the_stop_gesture_outside_collaboration_stops_the_robot() -> None:
+    """Hands on the head in coexistence: stop_collaboration has nothing to end, it is `stop`."""
+    lines = stop_gesture()
     assert modes(lines) == ["coexistence -> stopped"]
     said = [text for _, text in lines if text == "command stop_collaboration in coexistence: stop"]
     assert len(said) == 1
+
+
+def test_a_stop_gesture_made_before_a_mode_change_still_stops() -> None:
+    """The gesture made while stopped, a resume before its command is due: the command is a
+    `stop` in coexistence, and a stop is never dropped as stale."""
+    events = (ScriptedEvent(t_s=3.0, event="stop"), ScriptedEvent(t_s=5.1, event="resume"))
+    assert modes(stop_gesture(events)) == [
+        "coexistence -> stopped",
+        "stopped -> coexistence",
+        "coexistence -> stopped",  # the gesture's
+    ]
 
 
 def test_a_bump_on_the_forearm_while_guiding_is_a_collision() -> None:

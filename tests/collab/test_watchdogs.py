@@ -93,6 +93,21 @@ def test_a_flapping_camera_is_good_again_only_after_recover_s_of_good_frames() -
     assert back.change is Change.OK and back.cause == "depth: good again for 0.5 s"
 
 
+def test_a_silence_while_recovering_starts_the_recovery_again() -> None:
+    """Two good frames 0.6 s apart with nothing between are no 0.5 s of working."""
+    watch = InputWatch("depth", timeout_s=0.067, recover_s=0.5)
+    assert watch.check(0.0) is None and watch.good(0.0) is None
+    assert watch.check(0.2) is not None and watch.faulty  # silent: faulty
+    assert watch.good(1.0) is None  # one frame
+    for t in (1.1, 1.3, 1.5):
+        assert watch.check(t) is None  # silent again, past the timeout
+    assert watch.good(1.6) is None and watch.faulty  # not good for 0.5 s: silent in between
+    for k in range(1, 16):  # then frames at 30 Hz
+        watch.check(1.6 + k / 30)
+        watch.good(1.6 + k / 30)
+    assert not watch.faulty
+
+
 def test_a_latched_watch_stays_faulty() -> None:
     watch = InputWatch("logger")
     assert watch.bad(1.0, "logger: full", latched=True) is not None

@@ -57,6 +57,22 @@ def test_a_gesture_through_tracker_dropouts_is_recognised(circle: GestureTemplat
     assert found == [["circle"]] * 20
 
 
+def test_a_stream_that_stops_for_longer_than_max_gap_s_restarts_the_matching(
+    circle: GestureTemplate,
+) -> None:
+    """No frames at all for 3 s (a tracker that went silent) is no gap to bridge: bridged, its
+    free steps would make a whole circle of nothing."""
+    fired = []
+    for seed in range(5):
+        track = generate("clap", rng=np.random.default_rng(seed), lead_s=1.0, tail_s=3.0).track
+        t0 = track.t[0] + 1.0
+        recognizer = GestureRecognizer(templates=[circle])
+        for i in range(len(track)):
+            if not t0 <= track.t[i] < t0 + 3.0:
+                fired += [e.gesture for e in recognizer.update(track[i]) if e.gesture == "circle"]
+    assert fired == []
+
+
 def test_the_custom_gesture_is_not_a_built_in() -> None:
     assert set(CUSTOM).isdisjoint(GESTURES)
 
