@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -82,12 +83,19 @@ def _example_track(given: Path, frame: str) -> tuple[Path, SkeletonTrack]:
         spine = track.positions[seen, Joint.HEAD] - track.positions[seen, Joint.HIP_CENTER]
         length = np.maximum(np.linalg.norm(spine, axis=1), 1e-9)
         upright = float(np.median(spine[:, 2] / length))  # cos of the angle from up
-        if upright < np.cos(np.radians(45.0)):
+        lean = float(np.degrees(np.arccos(np.clip(upright, -1.0, 1.0))))
+        if lean > 45.0:
             raise CollabError(
-                f"{path}: {how}, the body is not upright (hips to head "
-                f"{np.degrees(np.arccos(np.clip(upright, -1, 1))):.0f} deg from up): is the "
-                "file in the other frame? (--frame kinect: the Kinect's skeleton space, y up; "
-                "--frame zup: z up)"
+                f"{path}: {how}, the body is not upright (hips to head {lean:.0f} deg from "
+                "up): is the file in the other frame? (--frame kinect: the Kinect's skeleton "
+                "space, y up; --frame zup: z up)"
+            )
+        if lean > 20.0:  # a tilted camera; or a recording's skeletons copied out of it
+            print(
+                f"collab: warning: {path}: {how}, the body leans {lean:.0f} deg from up (a "
+                "tilted camera?); a recording's skeleton.csv copied out of its folder has lost "
+                "the camera pose that puts it upright: give the recording's folder",
+                file=sys.stderr,
             )
     return path, track
 

@@ -221,6 +221,15 @@ class ModeMachine:
             self.refused.append((event, dict(self._guard_read)))
         return None
 
+    def mode_at(self, t: float) -> Mode:
+        """The mode the machine was in at time t [s] (the latest change at or before t)."""
+        mode = self._changes[0].previous if self._changes else self.state
+        for change in self._changes:
+            if change.t > t:
+                break
+            mode = change.mode
+        return mode
+
     def handles(self, event: str) -> bool:
         """Whether the current mode has a row for the event (guarded or not)."""
         return any(event == t.event and self.state in t.sources for t in TRANSITIONS)

@@ -292,15 +292,17 @@ class Session:
         )
 
     def _mode_event(self, command: Command, tick: int, t: float) -> Event | None:
-        """The mode event a command asks for in the mode it meets. Outside collaboration,
-        stop_collaboration is asking the robot to stop: `stop`. None, and logged, when its
-        input came before the mode last changed (a "resume" said during the reflex it would
-        end, even when the reflex ends in this tick), unless it is `stop`."""
+        """The mode event a command asks for. stop_collaboration asked outside collaboration
+        (the mode when its input happened) is asking the robot to stop: `stop`. None, and
+        logged, when its input came before the mode last changed (a "resume" said during the
+        reflex it would end, even when the reflex ends in this tick; a stop gesture made in
+        collaboration that a collision or human_lost ended meanwhile), unless it is `stop`."""
         changes = self.machine.changes
         mode = self.machine.mode
         name = command.name
-        if name == "stop_collaboration" and mode not in COLLABORATING:
-            self.logger.log_text(t, tick, f"command {name} in {mode.value}: stop")
+        asked_in = self.machine.mode_at(command.input_t)
+        if name == "stop_collaboration" and asked_in not in COLLABORATING:
+            self.logger.log_text(t, tick, f"command {name} asked in {asked_in.value}: stop")
             name = "stop"
         if name != "stop" and changes and command.input_t < changes[-1].t:
             self.logger.log_text(

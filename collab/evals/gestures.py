@@ -214,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
         tolerance_s=args.tolerance_s,
         templates=templates,
     )
-    for label in results["labels_not_found"]:  # a typo (g4 for G4) scores every detection FP
+    for label in results["labels_not_found"] if args.map else ():  # a typo: every detection FP
         print(
             f"collab: warning: --map label {label!r} is in none of the tagstreams "
             "(labels are case-sensitive: G1, G9, ...)",

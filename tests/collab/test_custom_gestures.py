@@ -174,7 +174,7 @@ def test_a_recording_with_copies_can_be_overwritten(cell: Path, tmp_path: Path) 
 
 
 def test_a_gesture_enrolled_from_recorded_sessions_is_recognised_in_a_session(
-    cell: Path, tmp_path: Path
+    cell: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """Three sessions of the person drawing the circle, recorded; enrolled from the recording
     folders (the skeletons put in W by their camera pose, which looks down at the cell): a
@@ -186,7 +186,14 @@ def test_a_gesture_enrolled_from_recorded_sessions_is_recognised_in_a_session(
         assert main([*record, "--record", str(tmp_path / f"rec{seed}")]) == 0
     out = str(tmp_path / "recorded.json")
     folders = [str(tmp_path / f"rec{seed}") for seed in (1, 2, 3)]
+    copied = []  # the same skeletons copied out of their recordings: no camera pose
+    for folder in folders:
+        copied.append(str(tmp_path / f"{Path(folder).name}.csv"))
+        shutil.copyfile(Path(folder) / "skeleton.csv", copied[-1])
+    assert main(["gestures", "enrol", "loop", *copied, "--out", str(tmp_path / "x.json")]) == 0
+    assert "the body leans 33 deg from up" in capsys.readouterr().err  # warned
     assert main(["gestures", "enrol", "loop", *folders, "--out", out]) == 0
+    assert "leans" not in capsys.readouterr().err
     scenario = (cell / "circle.toml").read_text().replace('name = "circle"', "seed = 4")
     scenario = scenario.replace('"gestures.json"', f'"{out}"').replace("circle=stop", "loop=stop")
     (cell / "seed4.toml").write_text(scenario)

@@ -116,6 +116,10 @@ def test_the_map_is_given_in_pieces_each_label_once_and_a_label_not_found_is_war
     assert "--map label 'g4' is in none of the tagstreams" in out.err
     assert main([*run, "--map", "G1=start,G1=stop"]) == 2
     assert "label 'G1' is mapped twice (start, stop)" in capsys.readouterr().err
+    # the default map's G9 is in none of the start files' tagstreams: no typo to warn about
+    assert main(["eval", "gestures", str(recordings / "start_1.csv"), "--json"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["labels_not_found"] == ["G9"] and "warning" not in out.err
 
 
 def test_a_recording_without_labels_is_an_error(tmp_path: Path) -> None:

@@ -7,6 +7,8 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import pytest
+
 from collab.config import ScriptedContactConfig, ScriptedEvent, SessionConfig, load_session_config
 from collab.loggers import NullLogger
 from collab.modes import ModeChange
@@ -143,7 +145,8 @@ def test_the_stop_gesture_outside_collaboration_stops_the_robot() -> None:
     """Hands on the head in coexistence: stop_collaboration has nothing to end, it is `stop`."""
     lines = stop_gesture()
     assert modes(lines) == ["coexistence -> stopped"]
-    said = [text for _, text in lines if text == "command stop_collaboration in coexistence: stop"]
+    asked = "command stop_collaboration asked in coexistence: stop"
+    said = [text for _, text in lines if text == asked]
     assert len(said) == 1
 
 
@@ -166,3 +169,42 @@ def test_a_bump_on_the_forearm_while_guiding_is_a_collision() -> None:
     transitions = modes(run(config))
     bump = transitions.index("physical -> reflex")  # from guiding, not after it
     assert bump > 0 and transitions[bump - 1] == "contactless -> physical"
+
+
+@pytest.mark.parametrize(
+    ("event", "expected"),
+    [
+        (None, ["coexistence -> contactless", "contactless -> coexistence"]),
+        (
+            "contact_accidental",
+            ["coexistence -> contactless", "contactless -> reflex", "reflex -> stopped"],
+        ),
+        ("human_lost", ["coexistence -> contactless", "contactless -> coexistence"]),
+    ],
+)
+def test_a_stop_gesture_made_in_collaboration_ends_collaboration_or_nothing(
+    event: str | None, expected: list[str]
+) -> None:
+    """The stop gesture made in contactless collaboration (action point 8.37 s, its command due
+    0.4 s later) asks to end collaboration. A collision or human_lost at 8.5 s changes the mode
+    first: the command is then stale and dropped, not a `stop` cutting the reflex short."""
+    base = load_session_config("handover")
+    motions = list(base.human.motions)
+    start = next(i for i, m in enumerate(motions) if m.kind == "gesture" and m.gesture == "start")
+    human = dataclasses.replace(
+        base.human,
+        motions=(
+            *motions[: start + 2],
+            MotionConfig(kind="gesture", gesture="stop"),
+            MotionConfig(kind="stand", duration_s=3.0),
+        ),
+    )
+    events = () if event is None else (ScriptedEvent(t_s=8.5, event=event),)
+    lines = run(dataclasses.replace(base, duration_s=11.0, human=human, speech=(), events=events))
+    assert modes(lines) == expected
+    dropped = [x for _, x in lines if x.startswith("command stop_collaboration (gesture) dropped")]
+    assert len(dropped) == (0 if event is None else 1)
+    if event == "contact_accidental":  # the whole reflex: about 0.7 s
+        ends = ("contactless -> reflex", "reflex -> stopped")
+        reflex, stopped = (t for t, x in lines if x in ends)
+        assert stopped - reflex > 0.6  # [s]
