@@ -476,16 +476,17 @@ def with_named_files(config: SessionConfig, folder: Path, where: str) -> Session
     `folder`: NAMED_FILES, a robot body description, a vosk model, the utterances' WAVs."""
     from perception.models import MODELS_DIR
 
-    named = [*NAMED_FILES, ("voice", "vosk_model", "")]
+    named = [(section, key, True) for section, key, _ in NAMED_FILES]  # (..., must be a file)
+    named.append(("voice", "vosk_model", False))
     if not (MODELS_DIR / f"{config.robot.model}.toml").is_file():  # not a shipped model's name
-        named.append(("robot", "model", ""))
+        named.append(("robot", "model", False))
     sections: dict[str, Any] = {}
-    for section, key, _ in named:
+    for section, key, must_exist in named:
         table = sections.get(section, getattr(config, section))
         value = getattr(table, key)
         if value:
             found = _beside(folder, value, f"{where}: {section}: {key}")
-            if (section, key) in {(s, k) for s, k, _ in NAMED_FILES} and not found.is_file():
+            if must_exist and not found.is_file():
                 raise CollabError(f"{where}: [{section}] {key}: cannot read {found}: No such file")
             sections[section] = dataclasses.replace(table, **{key: str(found)})
     speech = tuple(

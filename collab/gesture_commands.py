@@ -62,14 +62,14 @@ def _example_track(given: Path, frame: str) -> tuple[Path, SkeletonTrack]:
     which would enrol a gesture of arms lying sideways)."""
     import numpy as np
 
-    from collab.recording import Recording
+    from collab.recording_reader import read_recording_camera
     from perception.skeleton import Joint, T_camera_kinect, T_zup_kinect, read_skeleton_csv
 
     path = given / "skeleton.csv" if given.is_dir() else given
     track = read_skeleton_csv(path)
     camera = None
     if path.name == "skeleton.csv" and (path.parent / "session.toml").is_file():
-        camera = Recording.open(path.parent).camera()
+        camera = read_recording_camera(path.parent)
     if camera is not None:
         track = track.transformed(camera.T_world_camera @ T_camera_kinect, "world")
         how = "put in W by its recording's camera pose"

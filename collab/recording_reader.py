@@ -218,6 +218,12 @@ def _read_summary(directory: Path) -> dict[str, Any] | None:
     return summary
 
 
+def read_recording_camera(directory: Path) -> Camera | None:
+    """The depth camera of a recording, from its session.toml alone (no stream is read)."""
+    _, info = _read_session_toml(Path(directory))
+    return _read_camera(info, Path(directory))
+
+
 def _read_camera(info: dict[str, Any], directory: Path) -> Camera | None:
     table = info.get("camera")
     if table is None:

@@ -223,9 +223,10 @@ class ContactLocator:
         normals = normals_link @ R.T
         # J_c^T per sample, (m, j, 3): v_c = v_o + w x offset = v_o - offset x w.
         A = J[:3].T[None, :, :] - np.cross(offsets[:, None, :], J[3:].T[None, :, :])
-        G = np.einsum("mki,mkj->mij", A, A) + 1e-12 * np.eye(3)
-        forces = np.linalg.solve(G, np.einsum("mki,k->mi", A, rj)[..., None])[..., 0]
-        misfits = np.linalg.norm(np.einsum("mki,mi->mk", A, forces) - rj, axis=1)
+        At = A.transpose(0, 2, 1)  # (m, 3, j)
+        G = At @ A + 1e-12 * np.eye(3)
+        forces = np.linalg.solve(G, (At @ rj)[..., None])[..., 0]
+        misfits = np.linalg.norm((A @ forces[..., None])[..., 0] - rj, axis=1)
         pushing = np.einsum("mi,mi->m", forces, normals) < 0.0
         return _LinkFit(
             link=link,
