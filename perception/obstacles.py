@@ -20,6 +20,8 @@ FloatArray = np.ndarray
 IntArray = np.ndarray
 
 NO_READING_POLICIES = ("ignore", "occupied")
+ALL_HIT = np.uint64(0x0101010101010101)  # eight obstacle pixels in a row
+NO_HIT = np.uint64(0)  # (both uint64: with an int, numba would compare them as floats)
 
 
 @numba.njit(cache=True)
@@ -28,54 +30,6 @@ def _find(parent: IntArray, i: int) -> int:  # pragma: no cover - compiled
         parent[i] = parent[parent[i]]
         i = parent[i]
     return i
-
-
-@numba.njit(cache=True)
-def _hits(
-    depth: FloatArray,
-    background: FloatArray,
-    robot: FloatArray,
-    window: tuple[int, int, int, int],
-    occupied: bool,
-    hit: IntArray,
-    row_hit: IntArray,
-) -> None:  # pragma: no cover - compiled
-    """hit[v, u] = 1 for an obstacle pixel, 0 otherwise: a reading nearer than the background
-    threshold and than the robot's grown surface, or (`occupied`) no reading where the background
-    had one and the robot is not in front of it. The robot is only looked at in its window
-    [u0, u1) x [v0, v1) (inf elsewhere): the rest of the image is one comparison of two float32
-    images a pixel, without branches, so that it vectorises (NaN is nearer than nothing).
-    row_hit[v] = 0 when row v has no obstacle pixel (1 may still mean none: the robot's pass
-    does not clear it)."""
-    h, w = depth.shape
-    u0, u1, v0, v1 = window
-    if occupied:
-        for v in range(h):
-            any_hit = 0
-            for u in range(w):
-                d = depth[v, u]
-                b = background[v, u]
-                x = (d < b) | ((d != d) & (b < np.inf))
-                hit[v, u] = x
-                any_hit |= x
-            row_hit[v] = any_hit
-        for v in range(v0, v1):
-            for u in range(u0, u1):
-                d = depth[v, u]
-                b = background[v, u]
-                r = robot[v, u]
-                hit[v, u] = ((d < b) & (d < r)) | ((d != d) & (b < np.inf) & (r >= b))
-    else:
-        for v in range(h):
-            any_hit = 0
-            for u in range(w):
-                x = depth[v, u] < background[v, u]
-                hit[v, u] = x
-                any_hit |= x
-            row_hit[v] = any_hit
-        for v in range(v0, v1):
-            for u in range(u0, u1):
-                hit[v, u] &= depth[v, u] < robot[v, u]
 
 
 @numba.njit(cache=True)
@@ -88,39 +42,62 @@ def _obstacle_rows(
     near: float,
     min_blob_px: int,
     runs: IntArray,
-    values: FloatArray,
     row_first: IntArray,
     hit: IntArray,
-    row_hit: IntArray,
 ) -> tuple[IntArray, IntArray, FloatArray]:  # pragma: no cover - compiled
-    """The obstacle pixels as CSR rows (row_start, columns, depths), specks dropped, in one go:
-    which pixels are obstacles (`_hits`), their runs per row, union-find over touching runs,
-    then the kept runs' pixels. `runs` (4, h ceil(w / 2) + 1), `values` (h w,), `row_first`
-    (h + 1,), `hit` (h, w rounded up to 8) and `row_hit` (h,) uint8 are scratch space, kept by
-    the caller: fresh arrays of that size every frame would cost more than the work."""
+    """The obstacle pixels as CSR rows (row_start, columns, depths), specks dropped, in one pass
+    over the image: each row's obstacle pixels (into a one-row buffer that stays in the cache),
+    their runs, then union-find over touching runs and the kept runs' pixels.
+    `runs` (3, h ceil(w / 2) + 1), `row_first` (h + 1,) and `hit` (w rounded up to 8,) uint8 are
+    scratch space, kept by the caller: fresh arrays of that size every frame would cost more
+    than the work."""
     h, w = depth.shape
-    _hits(depth, background, robot, window, occupied, hit[:, :w], row_hit)
+    u0, u1, v0, v1 = window
     words = hit.view(np.uint64)  # eight pixels at a time: most of a frame is no obstacle
-    starts, ends, run_row, first = runs[0], runs[1], runs[2], runs[3]
+    n_words = words.shape[0]
+    starts, ends, run_row = runs[0], runs[1], runs[2]
     n = 0
-    m = 0
     for v in range(h):
         row_first[v] = n
-        if not row_hit[v]:
+        # which pixels are obstacles: a reading nearer than the background threshold and than
+        # the robot's grown surface, or (`occupied`) no reading where the background had one and
+        # the robot is not in front of it. The robot is only looked at in its window (inf
+        # elsewhere): the rest of the row is one comparison of two float32 rows a pixel, without
+        # branches, so that it vectorises (NaN is nearer than nothing).
+        if occupied:
+            for u in range(w):
+                d = depth[v, u]
+                b = background[v, u]
+                hit[u] = (d < b) | ((d != d) & (b < np.inf))
+            if v0 <= v < v1:
+                for u in range(u0, u1):
+                    d = depth[v, u]
+                    b = background[v, u]
+                    r = robot[v, u]
+                    hit[u] = ((d < b) & (d < r)) | ((d != d) & (b < np.inf) & (r >= b))
+        else:
+            for u in range(w):
+                hit[u] = depth[v, u] < background[v, u]
+            if v0 <= v < v1:
+                for u in range(u0, u1):
+                    hit[u] &= depth[v, u] < robot[v, u]
+        any_hit = np.uint64(0)
+        for i in range(n_words):
+            any_hit |= words[i]
+        if any_hit == 0:
             continue
         inside = False
         u = 0
         while u < w:
-            if not inside and words[v, u >> 3] == 0 and (u & 7) == 0:
-                u += 8
-                continue
-            if hit[v, u]:
-                d = depth[v, u]
+            if (u & 7) == 0:  # a whole word of the same: no run starts or ends in it
+                word = words[u >> 3]
+                if word == (ALL_HIT if inside else NO_HIT):
+                    u += 8
+                    continue
+            if hit[u]:
                 if not inside:
-                    starts[n], run_row[n], first[n] = u, v, m
+                    starts[n], run_row[n] = u, v
                     inside = True
-                values[m] = d if d == d else near  # no reading, taken at the near end
-                m += 1
             elif inside:
                 ends[n] = u - 1
                 n += 1
@@ -157,9 +134,10 @@ def _obstacle_rows(
     for v in range(h):
         for i in range(row_first[v], row_first[v + 1]):
             if size[_find(parent, i)] >= min_blob_px:
-                for j in range(ends[i] - starts[i] + 1):
-                    columns[k] = starts[i] + j
-                    out[k] = values[first[i] + j]
+                for u in range(starts[i], ends[i] + 1):
+                    d = depth[v, u]
+                    columns[k] = u
+                    out[k] = d if d == d else near  # no reading, taken at the near end
                     k += 1
         row_start[v + 1] = k
     return row_start, columns, out
@@ -184,12 +162,10 @@ class ObstacleFinder:
         self.occupied = no_reading == "occupied"
         self.near_range_m = near_range_m
         # at most one run every other pixel: ceil(w / 2) a row
-        self._runs = np.empty((4, height * ((width + 1) // 2) + 1), dtype=np.int64)
-        self._values = np.empty(height * width, dtype=np.float64)
+        self._runs = np.empty((3, height * ((width + 1) // 2) + 1), dtype=np.int64)
         self._row_first = np.zeros(height + 1, dtype=np.int64)
-        # whole 8-pixel words a row (the padding never hits)
-        self._hit = np.zeros((height, -(-width // 8) * 8), dtype=np.uint8)
-        self._row_hit = np.zeros(height, dtype=np.uint8)
+        # one row in whole 8-pixel words (the padding never hits)
+        self._hit = np.zeros(-(-width // 8) * 8, dtype=np.uint8)
 
     def find(
         self,
@@ -220,7 +196,7 @@ class ObstacleFinder:
             np.asarray(depth, dtype=np.float32), _floats(background_threshold),
             np.asarray(robot_depth, dtype=np.float64), window,
             self.occupied, self.near_range_m, self.min_blob_px,
-            self._runs, self._values, self._row_first, self._hit, self._row_hit,
+            self._runs, self._row_first, self._hit,
         )  # fmt: skip
         return ObstacleRows(row_start=row_start, columns=columns, depths=depths)
 

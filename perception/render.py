@@ -491,6 +491,20 @@ def capsules_window(
     return u0, u1, v0, v1
 
 
+@numba.njit(cache=True)
+def draw_capsules_depth(
+    rows: FloatArray, depth: FloatArray, fx: float, fy: float, cx: float, cy: float
+) -> tuple[int, int, int, int]:  # pragma: no cover - compiled
+    """Compiled callers' `render_capsules_into` for depth alone: capsules in the camera frame
+    (rows a, b, radius) drawn into `depth`, z-buffered; returns the window they can have
+    touched."""
+    h, w = depth.shape
+    no_labels = np.empty((1, 1), dtype=np.int32)
+    row_labels = np.zeros(rows.shape[0], dtype=np.int32)
+    _render_capsules(rows, row_labels, depth, no_labels, fx, fy, cx, cy, False)
+    return capsules_window(rows, fx, fy, cx, cy, w, h)
+
+
 def render_capsules_into(
     depth: FloatArray,
     labels: IntArray | None,

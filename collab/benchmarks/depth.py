@@ -14,7 +14,7 @@ each round). On one core (run it under `taskset -c 0`), in one run, on the same 
   within rho, and sum the repulsive vectors (the same self-filter and background included);
 - `kdtree_fast_build_frame_ms_median`: the same with the tree built by midpoint splits and without
   shrinking its cells (`balanced_tree=False, compact_nodes=False`: scipy's options for a faster
-  build and slower queries, which pay when a tree serves one frame), timed in a second pass;
+  build and slower queries, which pay when a tree serves one frame);
 - `max_abs_diff_m`: the largest difference between fast and reference distances.
 """
 
@@ -135,19 +135,21 @@ def run(args: argparse.Namespace) -> int:
     def fast(rows: ObstacleRows) -> DepthSpaceResult:
         return distances_fast(rows, size, points, perception.radii, **intrinsics, params=space)
 
-    distance_s, frame_s, kdtree_s, in_rho = [], [], [], []
+    fast_build = partial(kdtree_pipeline, fast_build=True)
+    fast_build(perception, frames[0], q)
+    # Each frame through every pipeline in turn, so that a slower spell of the machine slows
+    # them alike; each finds the frame in the cache as warm as the others (the frame's obstacles
+    # found once before each k-d tree pass, as before the depth-space frame).
+    distance_s, frame_s, kdtree_s, kdtree_fast_build_s, in_rho = [], [], [], [], []
     for frame in frames[1:]:
         rows = perception.obstacles(frame, q)
         distance_s.append(_timed(partial(fast, rows)))
         frame_s.append(_timed(partial(perception.update, frame, q)))
+        perception.obstacles(frame, q)
         kdtree_s.append(_timed(partial(kdtree_pipeline, perception, frame, q)))
-        in_rho.append(int(fast(rows).count.sum()))
-    fast_build = partial(kdtree_pipeline, fast_build=True)
-    fast_build(perception, frames[0], q)
-    kdtree_fast_build_s = []
-    for frame in frames[1:]:  # as warm as the pass above: the frame's obstacles found once first
         perception.obstacles(frame, q)
         kdtree_fast_build_s.append(_timed(partial(fast_build, perception, frame, q)))
+        in_rho.append(int(fast(rows).count.sum()))
     reference_s, diffs = [], []
     for frame in frames[1 : 1 + args.reference_frames]:
         rows = perception.obstacles(frame, q)

@@ -12,6 +12,8 @@ from perception.background import BackgroundModel, kinect_sigma
 from perception.depth_perception import DepthPerception
 from perception.geometry import Primitives
 from perception.obstacles import ObstacleFinder, obstacle_image, obstacle_rows
+from perception.render import render_capsules_into
+from perception.selffilter import RobotSelfFilter
 
 
 @pytest.fixture(scope="module")
@@ -48,6 +50,24 @@ def test_the_robot_is_not_its_own_obstacle(scene) -> None:  # type: ignore[no-un
     assert len(perception.obstacles(frame, scene.q).columns) == 0  # ...but not an obstacle
 
 
+def test_the_self_filter_draws_the_grown_capsules_afresh_each_frame(scene) -> None:  # type: ignore[no-untyped-def]
+    """The one compiled call equals the capsules grown in Python and drawn by the renderer, frame
+    after frame with the arm moving (the last frame's robot is cleared)."""
+    camera = scene.cell.camera.camera
+    own = RobotSelfFilter(camera=camera, robot=scene.robot)
+    rng = np.random.default_rng(3)
+    for _ in range(12):
+        q = scene.q + rng.normal(0.0, 0.6, scene.robot.nq)  # [rad]
+        drawn = own.robot_depth(q)
+        expected = np.full_like(drawn, np.inf)
+        window = render_capsules_into(expected, None, camera, own.grown_capsules(q), 1)
+        assert own.window == window
+        assert np.array_equal(np.isfinite(drawn), np.isfinite(expected))
+        robot = np.isfinite(expected)
+        assert robot.sum() > 1000
+        np.testing.assert_allclose(drawn[robot], expected[robot], rtol=0.0, atol=1e-9)
+
+
 def test_the_person_is_the_obstacle(scene) -> None:  # type: ignore[no-untyped-def]
     perception = DepthPerception(
         camera=scene.cell.camera.camera, robot=scene.robot, background=scene.background
@@ -61,12 +81,15 @@ def test_the_person_is_the_obstacle(scene) -> None:  # type: ignore[no-untyped-d
     assert (obstacles & person).sum() / person.sum() > 0.85  # most of the person is found
 
 
-def test_specks_are_dropped_like_opencv_components() -> None:
+@pytest.mark.parametrize(("density", "width"), [(0.25, 160), (0.6, 163), (0.9, 160), (0.97, 171)])
+def test_specks_are_dropped_like_opencv_components(density: float, width: int) -> None:
+    """Sparse pixels, and dense ones whose runs cross the eight-pixel words the rows are
+    scanned by (whole words of obstacle skipped, a run ending one pixel into a word)."""
     rng = np.random.default_rng(0)
-    depth = np.where(rng.random((120, 160)) < 0.25, 1.0, np.nan).astype(np.float32)
+    depth = np.where(rng.random((120, width)) < density, 1.0, np.nan).astype(np.float32)
     depth[40:70, 50:90] = 1.2  # one big blob
-    threshold = np.full((120, 160), 2.0, dtype=np.float32)
-    robot = np.full((120, 160), np.inf)
+    threshold = np.full((120, width), 2.0, dtype=np.float32)
+    robot = np.full((120, width), np.inf)
     mine = np.isfinite(
         obstacle_image(depth, background_threshold=threshold, robot_depth=robot, min_blob_px=12)
     )
@@ -76,7 +99,8 @@ def test_specks_are_dropped_like_opencv_components() -> None:
     keep = stats[:, cv2.CC_STAT_AREA] >= 12
     keep[0] = False
     assert np.array_equal(mine, keep[labels])
-    assert mine[55, 70] and mine.sum() < np.isfinite(depth).sum()
+    assert mine[55, 70]
+    assert density > 0.5 or mine.sum() < np.isfinite(depth).sum()  # sparse: some specks dropped
 
 
 def test_no_reading_pixels_are_ignored_or_taken_as_near_obstacles() -> None:
