@@ -4,7 +4,9 @@ Per tick: the contact estimator on the joint state (every tick: it is a 1 kHz ob
 depth frames the depth-space pipeline; on skeletons the person in the world frame and the
 gesture recognizer (fed every tracker frame, tracked or not, in W). While contact
 with the collaborating hand is allowed (the session says when), that hand's pixels are not
-obstacles, and a detected contact is located on its link from the depth image where it can be.
+obstacles for the control points on the tool links, or for all while the hand guides the robot
+(docs/avoidance.md says why), and a detected contact is located on its link from the depth image
+where it can be.
 """
 
 from __future__ import annotations
@@ -82,8 +84,18 @@ class PerceptionStack:
         self.background = background
         self.depth_perception: DepthPerception | None = None
         self.depth: DepthPercept | None = None
-        # whether the latest depth percept left the collaborating hand and forearm out
+        # whether the latest depth percept left the collaborating hand and forearm out: for the
+        # control points on the tool links (contact there is intentional), or for all of them
+        # while the hand guides the robot
         self.hand_left_out = False
+        self._tool_points = np.array(
+            [
+                i
+                for i, point in enumerate(robot.control_points)
+                if point.link in self.collaboration.tool_links
+            ],
+            dtype=np.int64,
+        )
         self.skeleton: Skeleton | None = None  # the latest tracked skeleton, in W
         self.skeleton_t: float | None = None  # [s] when a skeleton was last tracked
         self.estimator = contact
@@ -113,11 +125,18 @@ class PerceptionStack:
         return np.asarray([hand + f * (elbow - hand) for f in np.linspace(0.0, 1.0, 5)])
 
     def update(
-        self, observation: Observation, *, allow_hand: bool = False, joints_fresh: bool = True
+        self,
+        observation: Observation,
+        *,
+        allow_hand: bool = False,
+        hand_guides: bool = False,
+        joints_fresh: bool = True,
     ) -> None:
-        """The percepts of one tick. Without a fresh joint state (`joints_fresh` False: the
-        last good one stands in) the contact estimator waits, and starts again from the next
-        fresh state: integrating a stale state would show a contact that is not there."""
+        """The percepts of one tick. `allow_hand`: contact with the collaborating hand is
+        allowed, its pixels are no obstacle for the tool links' control points (for all of them
+        with `hand_guides`). Without a fresh joint state (`joints_fresh` False: the last good one
+        stands in) the contact estimator waits, and starts again from the next fresh state:
+        integrating a stale state would show a contact that is not there."""
         self.gestures = []
         if observation.skeleton is not None:
             self._skeleton(observation.skeleton, observation.depth)
@@ -142,7 +161,10 @@ class PerceptionStack:
         allowed = (
             (arm, self.collaboration.allowed_radius_m) if allow_hand and arm is not None else None
         )
-        self.depth = self.depth_perception.update(frame, observation.joints.q, allowed=allowed)
+        self.depth = self.depth_perception.update(
+            frame, observation.joints.q, allowed=allowed,
+            allowed_points=None if hand_guides else self._tool_points,
+        )  # fmt: skip
         self.hand_left_out = allowed is not None
         if (
             self.contact is not None

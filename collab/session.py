@@ -185,8 +185,9 @@ class Session:
         mode = self.machine.mode
         try:
             self.perception.update(
-                observation, allow_hand=mode in COLLABORATING, joints_fresh=fresh
-            )
+                observation, allow_hand=mode in COLLABORATING,
+                hand_guides=mode == Mode.PHYSICAL, joints_fresh=fresh,
+            )  # fmt: skip
             self.watchdogs.worked("perception", t)
         except Exception as exc:
             self.perception.gestures = []

@@ -22,9 +22,9 @@ Entity tree (design brief section 10):
   plots/contact/...            the momentum residual, its thresholds, detected (0/1), and the
                                estimated and true contact force [N] (the true: all at once)
   plots/depth_space/hand_left_out  1 while the collaborating hand and forearm are left out of
-                               the obstacles (contactless and physical collaboration): then the
-                               depth-space distance is to the rest of the person, the truth's
-                               to all of it
+                               the obstacles (of the tool links' control points in contactless
+                               collaboration, of all in physical): then the depth-space distance
+                               is to the rest of the person, the truth's to all of it
   plots/audio/level_db         the microphone's RMS level [dBFS], one value per 20 ms chunk
   world/targets/point          the pointed target and its ray (each point gesture)
   world/contact/{force,point}  the estimated contact force at its point (the truth: world/contacts)

@@ -128,21 +128,36 @@ class DepthPerception:
         q: FloatArray,
         *,
         allowed: tuple[FloatArray, float] | None = None,  # ([m] (k, 3) centres in W, [m] radius)
+        allowed_points: IntArray | None = None,
     ) -> DepthPercept:
-        """The percept of a frame for the robot at joint state q; the obstacle pixels inside the
+        """The percept of a frame for the robot at joint state q. The obstacle pixels inside the
         `allowed` balls (the collaborating hand and forearm, when contact is allowed) do not
-        count."""
+        count for the control points `allowed_points` (indices; all when None): the rest of the
+        robot still keeps away from that hand and forearm. The percept's `obstacles` are the
+        pixels that count for those points."""
         k = self.camera.intrinsics
         rows = self.obstacles(frame, q)
+        points = self.camera.to_camera(self.robot.control_point_positions(q))
+        size, space = (k.width, k.height), self.config.space
+        everything = rows
         if allowed is not None:
             centres = self.camera.to_camera(np.atleast_2d(np.asarray(allowed[0], dtype=float)))
             radii = np.full(len(centres), allowed[1])
             rows = rows.without_spheres(centres, radii, fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy)
-        points = self.camera.to_camera(self.robot.control_point_positions(q))
         result = distances_fast(
-            rows, (k.width, k.height), points, self.radii,
-            fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, params=self.config.space,
-        )  # fmt: skip
+            rows, size, points, self.radii, fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, params=space
+        )
+        if allowed is not None and allowed_points is not None:
+            others = np.setdiff1d(np.arange(len(points)), allowed_points)
+            if len(others):
+                seen = distances_fast(
+                    everything, size, points[others], self.radii[others],
+                    fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, params=space,
+                )  # fmt: skip
+                result.distance[others] = seen.distance
+                result.nearest[others] = seen.nearest
+                result.count[others] = seen.count
+                result.repulsive[others] = seen.repulsive
         R = self.camera.T_world_camera[:3, :3]
         nearest = result.nearest @ R.T + self.camera.T_world_camera[:3, 3]
         repulsive = result.repulsive @ R.T

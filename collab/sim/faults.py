@@ -174,11 +174,18 @@ class FaultyPerception(PerceptionStack):
         self.windows = Windows(faults, "perception")
 
     def update(
-        self, observation: Observation, *, allow_hand: bool = False, joints_fresh: bool = True
+        self,
+        observation: Observation,
+        *,
+        allow_hand: bool = False,
+        hand_guides: bool = False,
+        joints_fresh: bool = True,
     ) -> None:
         if self.windows.active(observation.t) is not None:
             raise RuntimeError("perception failed on an observation (scripted fault)")
-        super().update(observation, allow_hand=allow_hand, joints_fresh=joints_fresh)
+        super().update(
+            observation, allow_hand=allow_hand, hand_guides=hand_guides, joints_fresh=joints_fresh
+        )
 
 
 class FaultyRecognizer:

@@ -68,6 +68,36 @@ def test_the_self_filter_draws_the_grown_capsules_afresh_each_frame(scene) -> No
         np.testing.assert_allclose(drawn[robot], expected[robot], rtol=0.0, atol=1e-9)
 
 
+@pytest.mark.parametrize("near", ["elbow", "tool"])
+def test_the_allowed_hand_is_left_out_only_for_the_tool_links(scene, near: str) -> None:  # type: ignore[no-untyped-def]
+    """Contact with the collaborating hand is intended on the tool links: their control points do
+    not see it; the rest of the arm does, and keeps away from it."""
+    robot = scene.robot
+    names = [point.name for point in robot.control_points]
+    tool = np.array(
+        [i for i, p in enumerate(robot.control_points) if p.link in ("link_6", "link_7")]
+    )
+    others = np.setdiff1d(np.arange(len(names)), tool)
+    hand = robot.control_point_positions(scene.q)[names.index(near)] + np.array([0.2, 0.0, 0.0])
+    frame, _ = scene.frame(hand)
+    perception = DepthPerception(
+        camera=scene.cell.camera.camera, robot=robot, background=scene.background
+    )
+    seen = perception.update(frame, scene.q)
+    allowed = (hand[None], 0.15)  # ([m], [m])
+    for_tool = perception.update(frame, scene.q, allowed=allowed, allowed_points=tool)
+    for_all = perception.update(frame, scene.q, allowed=allowed)
+    np.testing.assert_array_equal(for_tool.distance[others], seen.distance[others])
+    np.testing.assert_array_equal(for_tool.repulsive[others], seen.repulsive[others])
+    np.testing.assert_array_equal(for_tool.distance[tool], for_all.distance[tool])
+    np.testing.assert_array_equal(for_tool.repulsive[tool], for_all.repulsive[tool])
+    if near == "elbow":  # the elbow sees the hand 13 cm away; left out, it would read 24 cm
+        assert seen.distance[names.index("elbow")] < 0.2
+        assert for_all.distance[names.index("elbow")] > seen.distance[names.index("elbow")] + 0.05
+    else:  # the tool does not flee the hand it works with
+        assert for_tool.distance[names.index("tool")] > seen.distance[names.index("tool")] + 0.05
+
+
 def test_the_person_is_the_obstacle(scene) -> None:  # type: ignore[no-untyped-def]
     perception = DepthPerception(
         camera=scene.cell.camera.camera, robot=scene.robot, background=scene.background
