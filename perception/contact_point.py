@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from perception.robot import RobotModel
@@ -221,20 +222,18 @@ class ContactLocator:
                 normals_link = np.vstack([normals_link, entry[1]])
         offsets = points_link @ R.T  # (m, 3) from the link origin, in W
         normals = normals_link @ R.T
-        # J_c^T per sample, (m, j, 3): v_c = v_o + w x offset = v_o - offset x w.
-        A = J[:3].T[None, :, :] - np.cross(offsets[:, None, :], J[3:].T[None, :, :])
-        At = A.transpose(0, 2, 1)  # (m, 3, j)
-        G = At @ A + 1e-12 * np.eye(3)
-        forces = np.linalg.solve(G, (At @ rj)[..., None])[..., 0]
-        misfits = np.linalg.norm((A @ forces[..., None])[..., 0] - rj, axis=1)
-        pushing = np.einsum("mi,mi->m", forces, normals) < 0.0
+        forces = np.empty_like(offsets)
+        misfits = np.empty(len(offsets))
+        _fit_samples(
+            offsets, normals, np.ascontiguousarray(J), np.ascontiguousarray(rj), forces, misfits
+        )
         return _LinkFit(
             link=link,
             r=rj,
             points=origin + offsets,
             points_link=points_link,
             forces=forces,
-            misfits=np.where(pushing, misfits, np.inf),
+            misfits=misfits,
             unexplained_nm=float(np.linalg.norm(r[j:])),
         )
 
@@ -259,3 +258,61 @@ class ContactLocator:
         s, a, b = min(entries, key=lambda entry: entry[0])
         point = closest + s * direction
         return point, capsule_normal(point, a, b)
+
+
+@numba.njit(cache=True)
+def _fit_samples(
+    offsets: FloatArray,  # [m] (m, 3) each sample from the link origin, in W
+    normals: FloatArray,  # (m, 3) their outward normals, in W
+    J: FloatArray,  # (6, j) the link origin's Jacobian, linear rows first
+    r: FloatArray,  # [Nm] (j,) the residual of joints 1..j
+    forces: FloatArray,  # [N] (m, 3) out: the least-squares force at each sample
+    misfits: FloatArray,  # [Nm] (m,) out: |J_c^T F - r|, inf where F pulls out of the surface
+) -> None:  # pragma: no cover - compiled
+    """Per sample c: J_c^T (j, 3), row i = J_lin,i + J_ang,i x offset (v_c = v_o + w x
+    offset); F = (A^T A + 1e-12 I)^-1 A^T r by Gaussian elimination with partial pivoting (as
+    LAPACK's gesv would); the misfit; a force that does not push into the surface is no fit."""
+    j = r.shape[0]
+    A = np.empty((j, 3))
+    G = np.empty((3, 4))  # [A^T A + 1e-12 I | A^T r]
+    for m in range(offsets.shape[0]):
+        ox, oy, oz = offsets[m, 0], offsets[m, 1], offsets[m, 2]
+        for i in range(j):
+            wx, wy, wz = J[3, i], J[4, i], J[5, i]
+            A[i, 0] = J[0, i] + wy * oz - wz * oy
+            A[i, 1] = J[1, i] + wz * ox - wx * oz
+            A[i, 2] = J[2, i] + wx * oy - wy * ox
+        for a in range(3):
+            for b in range(3):
+                total = 0.0
+                for i in range(j):
+                    total += A[i, a] * A[i, b]
+                G[a, b] = total + (1e-12 if a == b else 0.0)
+            total = 0.0
+            for i in range(j):
+                total += A[i, a] * r[i]
+            G[a, 3] = total
+        for col in range(3):  # forward elimination, the largest pivot first
+            pivot = col
+            for row in range(col + 1, 3):
+                if abs(G[row, col]) > abs(G[pivot, col]):
+                    pivot = row
+            if pivot != col:
+                for k in range(4):
+                    G[col, k], G[pivot, k] = G[pivot, k], G[col, k]
+            for row in range(col + 1, 3):
+                factor = G[row, col] / G[col, col]
+                for k in range(col, 4):
+                    G[row, k] -= factor * G[col, k]
+        for col in range(2, -1, -1):  # back substitution
+            total = G[col, 3]
+            for k in range(col + 1, 3):
+                total -= G[col, k] * forces[m, k]
+            forces[m, col] = total / G[col, col]
+        fx, fy, fz = forces[m, 0], forces[m, 1], forces[m, 2]
+        misfit = 0.0
+        for i in range(j):
+            e = A[i, 0] * fx + A[i, 1] * fy + A[i, 2] * fz - r[i]
+            misfit += e * e
+        pushing = fx * normals[m, 0] + fy * normals[m, 1] + fz * normals[m, 2] < 0.0
+        misfits[m] = np.sqrt(misfit) if pushing else np.inf
