@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception.contact_point import ContactLocator, capsule_surface, ray_capsule_entry
+from perception.contact_point import (
+    ContactLocator,
+    _fit_samples,
+    capsule_surface,
+    ray_capsule_entry,
+)
 from perception.robot import RobotModel
 
 Q = np.radians([10.0, -30.0, 20.0, 80.0, -20.0, -70.0, 30.0])
@@ -25,6 +30,26 @@ def push(robot: RobotModel, link: str, point_link: np.ndarray, normal_link: np.n
     force = 20.0 * (-np.cos(np.radians(30)) * normal + np.sin(np.radians(30)) * side)
     tau = robot.point_jacobian(Q, link, point_link).T @ force
     return tau, T[:3, :3] @ point_link + T[:3, 3], force
+
+
+@pytest.mark.parametrize("joints", [3, 5, 7])
+def test_each_sample_gets_the_least_squares_force_of_its_point(joints: int) -> None:
+    """The compiled loop against numpy's lstsq on J_c^T for each sample: v_c = v_o + w x c."""
+    rng = np.random.default_rng(joints)
+    J = rng.normal(0.0, 0.5, (6, joints))
+    r = rng.normal(0.0, 5.0, joints)  # [Nm]
+    offsets = rng.normal(0.0, 0.2, (40, 3))  # [m]
+    normals = rng.normal(0.0, 1.0, (40, 3))
+    forces, misfits = np.empty((40, 3)), np.empty(40)
+    _fit_samples(offsets, normals, J, r, forces, misfits)
+    for c, force, misfit, normal in zip(offsets, forces, misfits, normals, strict=True):
+        A = np.array([J[:3, i] + np.cross(J[3:, i], c) for i in range(joints)])  # J_c^T (j, 3)
+        expected, *_ = np.linalg.lstsq(A, r, rcond=None)
+        np.testing.assert_allclose(force, expected, rtol=1e-6, atol=1e-9)
+        if expected @ normal < 0:  # pushes into the surface
+            assert misfit == pytest.approx(np.linalg.norm(A @ expected - r), rel=1e-6, abs=1e-6)
+        else:
+            assert misfit == np.inf
 
 
 def test_capsule_samples_lie_on_the_surface_with_outward_normals() -> None:
