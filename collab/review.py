@@ -129,6 +129,11 @@ def read_timeline(path: Path) -> Timeline:
     """
     if not path.exists():
         raise CollabError(f"{path}: no such file (expected a .rrd from `collab run --save`)")
+    if path.is_dir() and (path / "timeline.csv").is_file():
+        raise CollabError(
+            f"{path} is a recording folder, not a .rrd: its timeline is {path / 'timeline.csv'}; "
+            f"`collab replay {path} --save FILE.rrd` makes a Rerun recording of it to review"
+        )
     if not path.is_file():
         raise CollabError(f"{path} is not a file (expected a .rrd from `collab run --save`)")
     from collab.viz import read_recording  # Rerun's reader: only when a file is read

@@ -287,6 +287,15 @@ def test_a_folder_is_not_a_recording(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert f"{tmp_path} is not a file" in capsys.readouterr().err
 
 
+def test_a_recording_folder_is_pointed_to_its_timeline_and_to_replay(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    folder = Path(__file__).resolve().parents[2] / "recordings" / "handover"
+    assert main(["review", str(folder), "--text"]) == 2
+    error = capsys.readouterr().err
+    assert "is a recording folder" in error and f"collab replay {folder} --save" in error
+
+
 def test_a_recording_without_the_events_log_says_what_is_expected(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
