@@ -639,6 +639,12 @@ def build_simulated_session(
             f"collaboration tool_links {unknown_links} are not links of the robot; "
             f"links: {', '.join(robot.links)}"
         )
+    if not any(point.link in config.collaboration.tool_links for point in robot.control_points):
+        raise CollabError(
+            f"collaboration tool_links {list(config.collaboration.tool_links)} carry none of the "
+            "robot's control points, so the tool would flee the collaborating hand; control "
+            f"points are on {sorted({point.link for point in robot.control_points})}"
+        )
     calibration_path = config.collaboration.contact_calibration or str(
         default_calibration_path(config.robot.model)
     )

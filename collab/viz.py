@@ -12,7 +12,8 @@ Entity tree (design brief section 10):
   world/camera/image/depth     EncodedDepthImage (16-bit PNG, mm), at the depth rate and size
   world/contacts               Arrows3D: true contact forces on the robot (1 cm per N)
   plots/joints/{position,velocity,torque,tracking_error}   one series per joint, plot rate
-  world/obstacles              Points3D: the obstacle pixels back-projected (depth rate, subsampled)
+  world/obstacles              Points3D: the obstacle pixels back-projected (depth rate, subsampled;
+                               with the hand left out, those the tool links' points see)
   world/camera/image/obstacles EncodedDepthImage: the obstacle image (self-filtered, background out)
   world/repulsion              Arrows3D: each control point's repulsive velocity (pivot), scene rate
   plots/depth_space/distance   each control point's depth-space distance [m], plot rate

@@ -18,7 +18,7 @@ from perception.depth_space import DepthSpaceParams, ObstacleRows, distances_fas
 from perception.obstacle_velocity import PivotFilter
 from perception.obstacles import ObstacleFinder
 from perception.robot import RobotModel
-from perception.selffilter import RobotSelfFilter
+from perception.selffilter import RobotSelfFilter, _draw_grown
 
 FloatArray = np.ndarray
 IntArray = np.ndarray
@@ -46,15 +46,18 @@ class DepthPercept:
     count: IntArray  # (n,) obstacle points within rho
     repulsive: FloatArray  # [m/s] (n, 3) repulsive vector in W
     repulsive_pivot: FloatArray  # [m/s] (n, 3) the same, turned by the pivot method
-    obstacle_pixels: int  # obstacle pixels in the frame
-    obstacles: ObstacleRows = field(repr=False)  # the obstacle pixels (`.to_image()` to draw them)
+    # The obstacle pixels (`.to_image()` to draw them): with a hand left out (`update`'s
+    # `allowed`), those that count for the points it is left out for (the tool links' ones)
+    obstacle_pixels: int  # how many
+    obstacles: ObstacleRows = field(repr=False)
     camera: Camera = field(repr=False)
     space: DepthSpaceParams = field(repr=False)
 
     def distance_of(self, points_world: FloatArray, radii: FloatArray) -> FloatArray:
         """[m] depth-space distances of other points (W) to this frame's obstacles, less radii.
 
-        For a behaviour's own points of interest, e.g. a goal it is about to move to.
+        For a behaviour's own points of interest, e.g. a goal it is about to move to; with a hand
+        left out, to the obstacles as the tool links' points see them.
         """
         k = self.camera.intrinsics
         result = distances_fast(
@@ -78,6 +81,11 @@ def load_kernels() -> None:
     )
     rows.without_spheres(point, radius, fx=1.0, fy=1.0, cx=0.0, cy=0.0)
     PivotFilter(1).update(0.0, np.zeros((1, 3)))
+    a = np.zeros((1, 3))
+    _draw_grown(
+        a, a, np.zeros(1), np.eye(4), 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, np.full((1, 8), np.inf),
+        (0, 0, 0, 0), np.empty((1, 7)),
+    )  # fmt: skip
 
 
 class DepthPerception:

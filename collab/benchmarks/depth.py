@@ -15,6 +15,9 @@ each round). On one core (run it under `taskset -c 0`), in one run, on the same 
 - `kdtree_fast_build_frame_ms_median`: the same with the tree built by midpoint splits and without
   shrinking its cells (`balanced_tree=False, compact_nodes=False`: scipy's options for a faster
   build and slower queries, which pay when a tree serves one frame);
+- `frame_hand_left_out_ms_median`: a whole frame in contactless collaboration: the collaborating
+  hand (a 15 cm ball at it) left out of the obstacles of the tool links' control points, the
+  other points' distances computed again with it;
 - `max_abs_diff_m`: the largest difference between fast and reference distances.
 """
 
@@ -99,6 +102,7 @@ def kdtree_pipeline(
 
 def run(args: argparse.Namespace) -> int:
     from collab.benchmarks.scenes import hand_near_tool, hand_positions
+    from collab.config import CollaborationConfig
     from perception.depth_perception import DepthPerception
     from perception.depth_space import (
         DepthSpaceResult,
@@ -137,14 +141,24 @@ def run(args: argparse.Namespace) -> int:
 
     fast_build = partial(kdtree_pipeline, fast_build=True)
     fast_build(perception, frames[0], q)
+    collaboration = CollaborationConfig()
+    tool_points = np.array(
+        [i for i, p in enumerate(scene.robot.control_points) if p.link in collaboration.tool_links]
+    )
     # Each frame through every pipeline in turn, so that a slower spell of the machine slows
     # them alike; each finds the frame in the cache as warm as the others (the frame's obstacles
     # found once before each k-d tree pass, as before the depth-space frame).
     distance_s, frame_s, kdtree_s, kdtree_fast_build_s, in_rho = [], [], [], [], []
-    for frame in frames[1:]:
+    hand_left_out_s = []
+    for frame, hand in zip(frames[1:], hands[1:], strict=True):
         rows = perception.obstacles(frame, q)
         distance_s.append(_timed(partial(fast, rows)))
         frame_s.append(_timed(partial(perception.update, frame, q)))
+        left_out = partial(
+            perception.update, frame, q, allowed=(hand[None], collaboration.allowed_radius_m),
+            allowed_points=tool_points,
+        )  # fmt: skip
+        hand_left_out_s.append(_timed(left_out))
         perception.obstacles(frame, q)
         kdtree_s.append(_timed(partial(kdtree_pipeline, perception, frame, q)))
         perception.obstacles(frame, q)
@@ -178,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
         "frame_ms_median": float(np.median(frame_s) * 1e3),
         "kdtree_frame_ms_median": float(np.median(kdtree_s) * 1e3),
         "kdtree_fast_build_frame_ms_median": float(np.median(kdtree_fast_build_s) * 1e3),
+        "frame_hand_left_out_ms_median": float(np.median(hand_left_out_s) * 1e3),
         "max_abs_diff_m": max(diffs),
         "control_points": n_points,
         "frames": len(frames) - 1,
@@ -207,6 +222,10 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{'whole frame, the same, fast tree build':44} "
         f"{result['kdtree_fast_build_frame_ms_median']:9.2f} ms"
+    )
+    print(
+        f"{'whole frame, depth space, hand left out':44} "
+        f"{result['frame_hand_left_out_ms_median']:9.2f} ms"
     )
     print(f"{'depth space vs k-d tree':44} {result['speedup_vs_kdtree']:9.1f} x")
     print(

@@ -123,6 +123,10 @@ BAD_SCENARIOS = {
     "wrong_type": ("duration_s = 'long'", "bad.toml: duration_s: expected a finite number"),
     "unknown_event": ("[[events]]\nt_s = 1.0\nevent = 'go'", "event 'go': valid: "),
     "tool_link": ("[collaboration]\ntool_links = ['hand']", r"tool_links \['hand'\] are not links"),
+    "tool_link_without_points": (
+        "[collaboration]\ntool_links = ['link_1']",
+        r"tool_links \['link_1'\] carry none of the robot's control points",
+    ),
     "contact_link": (
         "[[contacts]]\nlink = 'x'\npoint_link_m = [0, 0, 0]\nforce_world_n = [1, 0, 0]\n"
         "onset_s = 0.0",
