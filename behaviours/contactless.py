@@ -7,7 +7,9 @@ Commands (from collab/fusion.py, through the session):
   towards the robot, at the hand's height), following the hand while it approaches, and waits
   there for the person to take the object: `taken` (a contact by that hand, on the way or
   there, or the voice "release") lets go and the tool retracts to the ready pose; after
-  handover_timeout_s it retracts anyway;
+  handover_timeout_s it retracts anyway. A hand below the workspace (lowered, or hanging at the
+  person's side) is not followed down to the table: the tool stops where it is and waits for the
+  hand to come up again, and retracts if it stays down for handover_timeout_s;
 - `follow`: the tool keeps follow_distance_m from the hand, on the line from the hand to the tool;
 - `nudge(direction)`: the goal moves by nudge_m: left/right in the person's frame (their left as
   they face the robot; +y of W when nobody is tracked), up/down along z of W;
@@ -117,6 +119,7 @@ class Contactless:
         self._after_release = State.RETRACTING
         self._place_stage = 0
         self._arrived = False
+        self._low_since: float | None = None  # [s] since when the hand has been too low to meet
 
     @property
     def awaiting_take(self) -> bool:
@@ -160,6 +163,11 @@ class Contactless:
             if not self.holding:
                 self.events.append("handover: holding nothing, staying")
                 return
+            self._low_since = None
+            if self._hand_low(percepts):
+                self._go(State.HANDING_OVER, tool, percepts.t)
+                self._lowered(percepts.t)
+                return
             self._go(State.HANDING_OVER, self._handover_pose(percepts), percepts.t)
         elif name == "follow":
             if percepts.person is None:
@@ -176,13 +184,22 @@ class Contactless:
         t = percepts.t
         tool = np.asarray(percepts.tool_pose[:3, 3])
         if self.state is State.HANDING_OVER and percepts.person is not None:
-            self.goal_m = self._clamp(self._handover_pose(percepts))
+            if not self._hand_low(percepts):
+                self.goal_m = self._clamp(self._handover_pose(percepts))
+                self._low_since = None
+            elif self._low_since is None:  # stop where the tool is, and wait for the hand
+                self.goal_m = tool.copy()
+                self._lowered(t)
         elif self.state is State.FOLLOWING and percepts.person is not None:
             self.goal_m = self._clamp(self._follow_pose(percepts, tool))
         reached = self.goal_m is not None and float(np.linalg.norm(self.goal_m - tool)) < (
             cfg.tolerance_m
         )
-        if self.state is State.HANDING_OVER and reached:
+        if self.state is State.HANDING_OVER and self._low_since is not None:
+            if t - self._low_since > cfg.handover_timeout_s:
+                self.events.append("handover: the hand stayed down, retracting")
+                self._go(State.RETRACTING, self._home, t)
+        elif self.state is State.HANDING_OVER and reached:
             self.state, self._since = State.OFFERING, t
             self.events.append("offering the object at the hand")
         elif self.state is State.OFFERING and t - self._since > cfg.handover_timeout_s:
@@ -238,6 +255,15 @@ class Contactless:
             up = self.goal_m + np.array([0.0, 0.0, cfg.hover_m - cfg.place_m])
             self._release(t, then=State.GOING)
             self.goal_m = self._clamp(up)
+
+    def _hand_low(self, percepts: Percepts) -> bool:
+        """The collaborating hand is below the workspace: no handover pose reaches it."""
+        assert percepts.person is not None
+        return bool(percepts.person.hand_m[2] < self.config.workspace_min_m[2])
+
+    def _lowered(self, t: float) -> None:
+        self._low_since = t
+        self.events.append("handover: the hand is below the workspace, waiting for it")
 
     def _handover_pose(self, percepts: Percepts) -> FloatArray:
         assert percepts.person is not None

@@ -118,6 +118,43 @@ def test_the_handover_pose_follows_the_hand_until_offered(robot: RobotModel) -> 
     np.testing.assert_allclose(loop.tool, expected, atol=0.012)
 
 
+def test_a_lowered_hand_is_not_followed_down_and_is_met_when_it_comes_up(
+    robot: RobotModel,
+) -> None:
+    loop = Loop(robot)
+    loop.person = person((0.75, -0.1, 0.3))
+    loop.command("handover")
+    loop.run(1.0)
+    loop.person = person((1.0, -0.25, -0.15))  # hanging at the side, below the table top
+    stopped = loop.tool.copy()
+    loop.run(3.0)
+    assert "handover: the hand is below the workspace, waiting for it" in loop.behaviour.events
+    assert loop.behaviour.state is State.HANDING_OVER  # not offering it to the table
+    assert np.linalg.norm(loop.tool - stopped) < 0.03  # [m] braked where it was
+    assert loop.tool[2] > 0.2  # [m] well above the table
+    loop.person = person((0.7, 0.2, 0.35))  # held out again
+    loop.run(4.0)
+    assert loop.behaviour.state is State.OFFERING
+    hand = np.array([0.7, 0.2, 0.35])
+    expected = hand - 0.12 * np.array([0.7, 0.2, 0.0]) / math.hypot(0.7, 0.2)
+    np.testing.assert_allclose(loop.tool, expected, atol=0.012)
+
+
+def test_a_handover_asked_with_the_hand_down_waits_and_retracts_if_it_stays_down(
+    robot: RobotModel,
+) -> None:
+    loop = Loop(robot, ContactlessConfig(handover_timeout_s=1.0))
+    start = loop.tool.copy()
+    loop.person = person((1.0, -0.25, -0.15))
+    loop.command("handover")
+    loop.run(0.5)
+    assert loop.behaviour.state is State.HANDING_OVER
+    assert np.linalg.norm(loop.tool - start) < 0.01  # [m]
+    loop.run(1.0)
+    assert "handover: the hand stayed down, retracting" in loop.behaviour.events
+    assert loop.behaviour.state is State.RETRACTING and loop.behaviour.holding
+
+
 def test_a_handover_not_taken_retracts_after_the_timeout(robot: RobotModel) -> None:
     loop = Loop(robot, ContactlessConfig(handover_timeout_s=1.0))
     loop.person = person((0.75, -0.1, 0.3))
