@@ -114,7 +114,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         import scipy  # noqa: F401
     except ImportError:
-        print("collab bench depth needs scipy for the k-d tree pipeline: pip install scipy")
+        print(
+            "collab bench depth needs scipy for the k-d tree pipeline: "
+            "pip install 'collab[bench]' (or pip install scipy)"
+        )
         return 2
     rng = np.random.default_rng(args.seed)
     scene = hand_near_tool(args.seed)
