@@ -471,6 +471,14 @@ NAMED_FILES: tuple[tuple[str, str, str], ...] = (
 )
 
 
+def is_file(path: Path) -> bool:
+    """Path.is_file, False for a name the system refuses (too long, or not encodable)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
+
+
 def with_named_files(config: SessionConfig, folder: Path, where: str) -> SessionConfig:
     """The config with the relative paths of the files it names made absolute, found in
     `folder`: NAMED_FILES, a robot body description, a vosk model, the utterances' WAVs."""
@@ -478,7 +486,7 @@ def with_named_files(config: SessionConfig, folder: Path, where: str) -> Session
 
     named = [(section, key, True) for section, key, _ in NAMED_FILES]  # (..., must be a file)
     named.append(("voice", "vosk_model", False))
-    if not (MODELS_DIR / f"{config.robot.model}.toml").is_file():  # not a shipped model's name
+    if not is_file(MODELS_DIR / f"{config.robot.model}.toml"):  # not a shipped model's name
         named.append(("robot", "model", False))
     sections: dict[str, Any] = {}
     for section, key, must_exist in named:

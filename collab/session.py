@@ -24,7 +24,7 @@ from behaviours.percepts import Percepts
 from behaviours.physical import HandGuiding
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from behaviours.reflex import Reflex
-from collab.config import CollaborationConfig, SessionConfig, WaypointConfig
+from collab.config import CollaborationConfig, SessionConfig, WaypointConfig, is_file
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
 from collab.fusion import Command, Fusion, VoiceInput
@@ -497,10 +497,10 @@ def _plain(value: Any) -> Any:
 def load_robot(model: str) -> RobotModel:
     """A shipped robot by name (`lwr4`) or a body description file."""
     shipped = MODELS_DIR / f"{model}.toml"
-    if shipped.is_file():
+    if is_file(shipped):
         return RobotModel.load(shipped)
     path = Path(model)
-    if path.is_file():
+    if is_file(path):
         return RobotModel.load(path)
     shipped_names = sorted(
         p.stem for p in MODELS_DIR.glob("*.toml") if not p.stem.endswith("_contact")

@@ -123,6 +123,10 @@ BAD_SCENARIOS = {
     "wrong_type": ("duration_s = 'long'", "bad.toml: duration_s: expected a finite number"),
     "unknown_event": ("[[events]]\nt_s = 1.0\nevent = 'go'", "event 'go': valid: "),
     "tool_link": ("[collaboration]\ntool_links = ['hand']", r"tool_links \['hand'\] are not links"),
+    "model_name_too_long": (  # too long a file name for the system (a fuzzed scenario's)
+        "[robot]\nmodel = 'lwr" + "9" * 400 + "'",
+        r"\[robot\] model .* is neither a shipped model",
+    ),
     "tool_link_without_points": (
         "[collaboration]\ntool_links = ['link_1']",
         r"tool_links \['link_1'\] carry none of the robot's control points",
