@@ -35,6 +35,12 @@ def person(hand: tuple[float, float, float], t: float = 0.0) -> PersonPercept:
     )  # fmt: skip
 
 
+def in_front_of(hand: tuple[float, float, float]) -> np.ndarray:
+    """[m] the handover pose: 0.12 m from the hand towards the robot's base, at its height."""
+    towards_base = -np.array([hand[0], hand[1], 0.0]) / math.hypot(hand[0], hand[1])
+    return np.array(hand) + 0.12 * towards_base
+
+
 class Loop:
     """The behaviour, the safety filter and an arm that tracks its reference exactly."""
 
@@ -90,8 +96,7 @@ def test_handover_offers_in_front_of_the_hand_and_retracts_once_taken(robot: Rob
     loop.person = person(hand)
     loop.command("handover")
     loop.run(4.0)
-    towards_base = -np.array([0.75, -0.1, 0.0]) / math.hypot(0.75, 0.1)
-    np.testing.assert_allclose(loop.tool, np.array(hand) + 0.12 * towards_base, atol=0.012)
+    np.testing.assert_allclose(loop.tool, in_front_of(hand), atol=0.012)
     assert loop.behaviour.awaiting_take and loop.behaviour.holding
     loop.command("taken")
     assert loop.behaviour.state is State.RELEASING and not loop.behaviour.holding
@@ -113,9 +118,7 @@ def test_the_handover_pose_follows_the_hand_until_offered(robot: RobotModel) -> 
     loop.run(1.0)
     loop.person = person((0.7, 0.2, 0.35))  # the hand moved
     loop.run(4.0)
-    hand = np.array([0.7, 0.2, 0.35])
-    expected = hand - 0.12 * np.array([0.7, 0.2, 0.0]) / math.hypot(0.7, 0.2)
-    np.testing.assert_allclose(loop.tool, expected, atol=0.012)
+    np.testing.assert_allclose(loop.tool, in_front_of((0.7, 0.2, 0.35)), atol=0.012)
 
 
 def test_a_lowered_hand_is_not_followed_down_and_is_met_when_it_comes_up(
@@ -135,9 +138,7 @@ def test_a_lowered_hand_is_not_followed_down_and_is_met_when_it_comes_up(
     loop.person = person((0.7, 0.2, 0.35))  # held out again
     loop.run(4.0)
     assert loop.behaviour.state is State.OFFERING
-    hand = np.array([0.7, 0.2, 0.35])
-    expected = hand - 0.12 * np.array([0.7, 0.2, 0.0]) / math.hypot(0.7, 0.2)
-    np.testing.assert_allclose(loop.tool, expected, atol=0.012)
+    np.testing.assert_allclose(loop.tool, in_front_of((0.7, 0.2, 0.35)), atol=0.012)
 
 
 def test_a_handover_asked_with_the_hand_down_waits_and_retracts_if_it_stays_down(
