@@ -12,9 +12,6 @@
 - In physical collaboration, a contact on a tool link that begins again while the collaborating
   hand is at the tool is the guiding hand (a hand pushing a compliant robot loses and regains
   contact as the robot gives way): no new event. One on another link is classified as any.
-- In physical collaboration, while the guiding contact lasts, a push at its point that leaves
-  more than SECOND_CONTACT of the residual unexplained for SECOND_CONTACT_S is a second contact
-  elsewhere on the arm, which began without an onset of its own: contact_accidental.
 - A contact still detected when the mode becomes coexistence or contactless is classified as
   if it had just begun (one that began in a mode that had no use for it is not forgotten).
 - In physical collaboration, hand guiding's `released` is contact_released.
@@ -43,18 +40,12 @@ REACHING_GESTURES = ("point", "handover", "wave")  # made with a hand held out
 #: [-] a contact located on the tool is there when a push at its point leaves at most this much
 #: of the residual unexplained (a bump elsewhere while the hand holds the tool leaves most)
 EXPLAINED = 0.3
-#: [-] while guiding, a push at the guiding point leaves at most 0.11 of the residual unexplained
-#: (the hand_guiding, guiding and demo sessions); a 20-40 N bump on links 4-5 more than 0.15
-#: within 20 ms
-SECOND_CONTACT = 0.15
-SECOND_CONTACT_S = 0.01  # [s] for this long
 
 
 class Decisions:
     def __init__(self, *, collaboration: CollaborationConfig) -> None:
         self.collaboration = collaboration
         self._was_detected = False
-        self._second_since: float | None = None  # [s] since when a second contact shows
         self.notes: list[str] = []  # what was decided without an event, since last emptied
 
     def events(
@@ -73,12 +64,6 @@ class Decisions:
                 if name == "contact_intentional" and getattr(behaviour, "awaiting_take", False):
                     name = "taken"  # the hand took the object the robot offered
                 out.append(Event(name=name, source="contact", t=t, data=data))
-        elif detected and mode is Mode.PHYSICAL:
-            second = self._second_contact(percepts)
-            if second is not None:
-                out.append(Event(name="contact_accidental", source="contact", t=t, data=second))
-        if not (detected and mode is Mode.PHYSICAL):
-            self._second_since = None
         self._was_detected = detected
         if mode is Mode.PHYSICAL and getattr(behaviour, "released", False):
             out.append(Event(name="contact_released", source="contact", t=t))
@@ -111,27 +96,6 @@ class Decisions:
         if near < self.collaboration.reaching_m:
             return f"a hand is at the robot ({near:.2f} m from the tool): reaching, not a gesture"
         return None
-
-    def _second_contact(self, percepts: Percepts) -> dict[str, Any] | None:
-        """What the decision read, once the residual has shown a second contact for
-        SECOND_CONTACT_S (then again only after it has gone)."""
-        contact = percepts.contact
-        assert contact is not None
-        unexplained = contact.unexplained
-        if unexplained is None or unexplained <= SECOND_CONTACT:
-            self._second_since = None
-            return None
-        if self._second_since is None:
-            self._second_since = percepts.t
-        if percepts.t - self._second_since < SECOND_CONTACT_S - 1e-9:
-            return None
-        self._second_since = np.inf  # fired: not again while it lasts
-        return {
-            "mode": Mode.PHYSICAL.value,
-            "link": contact.link,
-            "unexplained": round(unexplained, 3),
-            "second_contact": True,
-        }
 
     def _hand_at_tool(self, percepts: Percepts) -> float | None:
         """[m] the collaborating hand's distance to the tool, when within hand_radius_m."""

@@ -112,24 +112,3 @@ def test_nobody_in_the_cell_is_no_contact_point_in_the_depth_image() -> None:
     residual's."""
     rows = contact_errors("accidental_bump")
     assert rows and {source for source, _, _ in rows} == {"residual"}
-
-
-def test_a_bump_on_the_forearm_while_the_hand_guides_is_a_collision() -> None:
-    """The guiding contact lasts, so the bump has no onset of its own: the residual a push at the
-    guiding point cannot explain says a second contact has begun."""
-    import dataclasses
-
-    from collab.config import ScriptedContactConfig
-
-    bump = ScriptedContactConfig(
-        link="link_4", point_link_m=(0.0, -0.1, 0.07), force_world_n=(0.0, 20.0, 0.0),
-        onset_s=4.0, rise_s=0.02, hold_s=0.25, fall_s=0.05,
-    )  # fmt: skip
-    config = load_session_config("hand_guiding").with_overrides(duration_s=5.0)
-    config = dataclasses.replace(config, contacts=(*config.contacts, bump))
-    summary = build_simulated_session(config).run().to_json_dict()
-    visits = [(m["mode"], m["cause"], m["t"]) for m in summary["modes"]]
-    assert [v[0] for v in visits][:4] == ["coexistence", "contactless", "physical", "reflex"]
-    _, cause, t = visits[3]
-    assert cause == "contact_accidental (contact)" and 4.0 < t < 4.05  # [s]
-    assert summary["modes"][3]["read"]["second_contact"] is True
