@@ -7,9 +7,11 @@ Commands (from collab/fusion.py, through the session):
   towards the robot, at the hand's height), following the hand while it approaches, and waits
   there for the person to take the object: `taken` (a contact by that hand, on the way or
   there, or the voice "release") lets go and the tool retracts to the ready pose; after
-  handover_timeout_s it retracts anyway. A hand below the workspace (lowered, or hanging at the
-  person's side) is not followed down to the table: the tool stops where it is and waits for the
-  hand to come up again, and retracts if it stays down for handover_timeout_s;
+  handover_timeout_s it retracts anyway, as it does when the hand has not been reached within
+  handover_reach_s of the command (held down, or out of the arm's way). A hand below the workspace (lowered, or hanging at the
+  person's side) is not followed down to the table: the tool waits at the ready pose, out of the
+  way of the hand, until the hand is HAND_UP_M above the workspace's floor again (the margin
+  keeps a hand held at the floor from flickering in and out); meanwhile nothing is handed over;
 - `follow`: the tool keeps follow_distance_m from the hand, on the line from the hand to the tool;
 - `nudge(direction)`: the goal moves by nudge_m: left/right in the person's frame (their left as
   they face the robot; +y of W when nobody is tracked), up/down along z of W;
@@ -37,6 +39,8 @@ from behaviours.percepts import Percepts
 FloatArray = np.ndarray
 
 COMMANDS = ("point", "place", "handover", "follow", "nudge", "taken", "ready", "idle")
+HAND_UP_M = 0.05  # [m] a lowered hand is up again this far above the workspace's floor
+HAND_DOWN = "handover: the hand is below the workspace, waiting for it at the ready pose"
 DIRECTIONS = ("left", "right", "up", "down")
 
 
@@ -49,6 +53,7 @@ class ContactlessConfig:
     place_m: float = 0.06  # [m] above the table where an object is put down
     handover_offset_m: float = 0.12  # [m] the tool this far in front of the hand
     handover_timeout_s: float = 20.0  # [s] waiting for the person to take the object
+    handover_reach_s: float = 20.0  # [s] the hand not reached within this of the command: retract
     follow_distance_m: float = 0.3  # [m] from the hand while following
     nudge_m: float = 0.05  # [m] one voice step
     release_s: float = 0.5  # [s] the gripper opening, before the tool moves away
@@ -61,6 +66,10 @@ class ContactlessConfig:
         positive = (self.speed_m_s, self.slow_radius_m, self.tolerance_m, self.nudge_m)
         if min(positive) <= 0:
             raise ValueError("contactless speed, slow radius, tolerance and nudge must be > 0")
+        if min(self.handover_timeout_s, self.handover_reach_s, self.release_s) <= 0:
+            raise ValueError(
+                "contactless handover_timeout_s, handover_reach_s and release_s must be > 0 [s]"
+            )
         if (
             len(self.workspace_min_m) != 3
             or len(self.workspace_max_m) != 3
@@ -119,13 +128,15 @@ class Contactless:
         self._after_release = State.RETRACTING
         self._place_stage = 0
         self._arrived = False
-        self._low_since: float | None = None  # [s] since when the hand has been too low to meet
+        self._hand_down = False  # handing over: the hand is below the workspace
 
     @property
     def awaiting_take(self) -> bool:
         """Bringing or offering the object to the hand: a contact by that hand means it is taken
         (people reach for what they are handed before it arrives)."""
-        return self.state in (State.HANDING_OVER, State.OFFERING)
+        return self.state is State.OFFERING or (
+            self.state is State.HANDING_OVER and not self._hand_down
+        )
 
     def initialise(self, percepts: Percepts) -> None:
         self.state = State.IDLE
@@ -163,10 +174,11 @@ class Contactless:
             if not self.holding:
                 self.events.append("handover: holding nothing, staying")
                 return
-            self._low_since = None
+            self._hand_down = False
             if self._hand_low(percepts):
-                self._go(State.HANDING_OVER, tool, percepts.t)
-                self._lowered(percepts.t)
+                self._go(State.HANDING_OVER, self._home, percepts.t)
+                self._hand_down = True
+                self.events.append(HAND_DOWN)
                 return
             self._go(State.HANDING_OVER, self._handover_pose(percepts), percepts.t)
         elif name == "follow":
@@ -184,22 +196,22 @@ class Contactless:
         t = percepts.t
         tool = np.asarray(percepts.tool_pose[:3, 3])
         if self.state is State.HANDING_OVER and percepts.person is not None:
-            if not self._hand_low(percepts):
-                self.goal_m = self._clamp(self._handover_pose(percepts))
-                self._low_since = None
-            elif self._low_since is None:  # stop where the tool is, and wait for the hand
-                self.goal_m = tool.copy()
-                self._lowered(t)
+            down = self._hand_low(percepts)
+            if down != self._hand_down:
+                self._hand_down = down
+                self.events.append(HAND_DOWN if down else "handover: the hand is up again")
+            self.goal_m = self._clamp(self._home if down else self._handover_pose(percepts))
         elif self.state is State.FOLLOWING and percepts.person is not None:
             self.goal_m = self._clamp(self._follow_pose(percepts, tool))
         reached = self.goal_m is not None and float(np.linalg.norm(self.goal_m - tool)) < (
             cfg.tolerance_m
         )
-        if self.state is State.HANDING_OVER and self._low_since is not None:
-            if t - self._low_since > cfg.handover_timeout_s:
-                self.events.append("handover: the hand stayed down, retracting")
-                self._go(State.RETRACTING, self._home, t)
-        elif self.state is State.HANDING_OVER and reached:
+        if self.state is State.HANDING_OVER and t - self._since > cfg.handover_reach_s:
+            self.events.append(
+                f"handover: the hand not reached within {cfg.handover_reach_s:g} s, retracting"
+            )
+            self._go(State.RETRACTING, self._home, t)
+        elif self.state is State.HANDING_OVER and reached and not self._hand_down:
             self.state, self._since = State.OFFERING, t
             self.events.append("offering the object at the hand")
         elif self.state is State.OFFERING and t - self._since > cfg.handover_timeout_s:
@@ -257,13 +269,11 @@ class Contactless:
             self.goal_m = self._clamp(up)
 
     def _hand_low(self, percepts: Percepts) -> bool:
-        """The collaborating hand is below the workspace: no handover pose reaches it."""
+        """The collaborating hand is below the workspace (no handover pose reaches it), or, once
+        it was, not yet HAND_UP_M above its floor again."""
         assert percepts.person is not None
-        return bool(percepts.person.hand_m[2] < self.config.workspace_min_m[2])
-
-    def _lowered(self, t: float) -> None:
-        self._low_since = t
-        self.events.append("handover: the hand is below the workspace, waiting for it")
+        floor = self.config.workspace_min_m[2] + (HAND_UP_M if self._hand_down else 0.0)
+        return bool(percepts.person.hand_m[2] < floor)
 
     def _handover_pose(self, percepts: Percepts) -> FloatArray:
         assert percepts.person is not None

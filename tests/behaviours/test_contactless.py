@@ -129,30 +129,49 @@ def test_a_lowered_hand_is_not_followed_down_and_is_met_when_it_comes_up(
     loop.command("handover")
     loop.run(1.0)
     loop.person = person((1.0, -0.25, -0.15))  # hanging at the side, below the table top
-    stopped = loop.tool.copy()
-    loop.run(3.0)
-    assert "handover: the hand is below the workspace, waiting for it" in loop.behaviour.events
+    loop.run(4.0)
+    events = loop.behaviour.events
+    assert "handover: the hand is below the workspace, waiting for it at the ready pose" in events
     assert loop.behaviour.state is State.HANDING_OVER  # not offering it to the table
-    assert np.linalg.norm(loop.tool - stopped) < 0.03  # [m] braked where it was
-    assert loop.tool[2] > 0.2  # [m] well above the table
+    np.testing.assert_allclose(loop.tool, ContactlessConfig().ready_m, atol=0.012)  # out of the way
+    loop.command("taken")  # "release" now would drop it: nothing is offered
+    assert loop.behaviour.holding and "taken: nothing offered, ignored" in events
     loop.person = person((0.7, 0.2, 0.35))  # held out again
     loop.run(4.0)
+    assert "handover: the hand is up again" in events
     assert loop.behaviour.state is State.OFFERING
     np.testing.assert_allclose(loop.tool, in_front_of((0.7, 0.2, 0.35)), atol=0.012)
 
 
-def test_a_handover_asked_with_the_hand_down_waits_and_retracts_if_it_stays_down(
+def test_a_hand_held_at_the_workspace_floor_does_not_flicker_the_handover_down(
     robot: RobotModel,
 ) -> None:
-    loop = Loop(robot, ContactlessConfig(handover_timeout_s=1.0))
-    start = loop.tool.copy()
+    """Tracker noise across the floor: once down, the hand is up again only 5 cm above it."""
+    loop = Loop(robot)
+    loop.person = person((0.75, -0.1, 0.3))
+    loop.command("handover")
+    loop.run(0.5)
+    rng = np.random.default_rng(0)
+    lowest = np.inf
+    for _ in range(150):  # 3 s of a hand at z = 0.05 m +- 5 mm, a new reading every 20 ms
+        loop.person = person((0.8, -0.1, 0.05 + rng.uniform(-0.005, 0.005)))
+        loop.run(0.02)
+        lowest = min(lowest, loop.tool[2])
+    events = loop.behaviour.events
+    assert sum(e.startswith("handover: the hand is below") for e in events) == 1
+    assert loop.behaviour.state is State.HANDING_OVER and lowest > 0.2  # [m]
+
+
+def test_a_hand_that_stays_down_or_out_of_reach_ends_the_handover_after_the_timeout(
+    robot: RobotModel,
+) -> None:
+    loop = Loop(robot, ContactlessConfig(handover_reach_s=1.0))
     loop.person = person((1.0, -0.25, -0.15))
     loop.command("handover")
     loop.run(0.5)
     assert loop.behaviour.state is State.HANDING_OVER
-    assert np.linalg.norm(loop.tool - start) < 0.01  # [m]
     loop.run(1.0)
-    assert "handover: the hand stayed down, retracting" in loop.behaviour.events
+    assert "handover: the hand not reached within 1 s, retracting" in loop.behaviour.events
     assert loop.behaviour.state is State.RETRACTING and loop.behaviour.holding
 
 
