@@ -170,6 +170,9 @@ class ContactLocator:
                 points = np.concatenate([previous[0], points])
                 normals = np.concatenate([previous[1], normals])
             self._samples[link] = (points, normals)
+        # compiled now, not in the control tick of the first contact
+        forces, misfits = np.empty((1, 3)), np.empty(1)
+        _fit_samples(np.zeros((1, 3)), np.ones((1, 3)), np.eye(6, 3), np.ones(3), forces, misfits)
 
     def locate(self, q: FloatArray, residual: FloatArray, link: str) -> PointEstimate | None:
         """The point on `link`, or on a link after it, that best explains r [Nm]; None if no
@@ -224,9 +227,7 @@ class ContactLocator:
         normals = normals_link @ R.T
         forces = np.empty_like(offsets)
         misfits = np.empty(len(offsets))
-        _fit_samples(
-            offsets, normals, np.ascontiguousarray(J), np.ascontiguousarray(rj), forces, misfits
-        )
+        _fit_samples(offsets, normals, np.ascontiguousarray(J), np.array(rj), forces, misfits)
         return _LinkFit(
             link=link,
             r=rj,
@@ -292,11 +293,15 @@ def _fit_samples(
             for i in range(j):
                 total += A[i, a] * r[i]
             G[a, 3] = total
+        singular = False
         for col in range(3):  # forward elimination, the largest pivot first
             pivot = col
             for row in range(col + 1, 3):
                 if abs(G[row, col]) > abs(G[pivot, col]):
                     pivot = row
+            if G[pivot, col] == 0.0:  # no force fits here (numpy: LinAlgError)
+                singular = True
+                break
             if pivot != col:
                 for k in range(4):
                     G[col, k], G[pivot, k] = G[pivot, k], G[col, k]
@@ -304,6 +309,10 @@ def _fit_samples(
                 factor = G[row, col] / G[col, col]
                 for k in range(col, 4):
                     G[row, k] -= factor * G[col, k]
+        if singular:
+            forces[m, 0] = forces[m, 1] = forces[m, 2] = np.nan
+            misfits[m] = np.inf
+            continue
         for col in range(2, -1, -1):  # back substitution
             total = G[col, 3]
             for k in range(col + 1, 3):

@@ -52,6 +52,16 @@ def test_each_sample_gets_the_least_squares_force_of_its_point(joints: int) -> N
             assert misfit == np.inf
 
 
+def test_a_sample_where_no_force_fits_is_no_candidate() -> None:
+    """A rank-1 J_c^T with entries of 1e3: the 1e-12 regularisation is lost in A^T A and the
+    second pivot is exactly zero (numpy's solve raised LinAlgError there)."""
+    J = np.zeros((6, 3))
+    J[:3, :] = 1e3
+    forces, misfits = np.empty((1, 3)), np.empty(1)
+    _fit_samples(np.zeros((1, 3)), np.array([[0.0, 0.0, -1.0]]), J, np.ones(3), forces, misfits)
+    assert misfits[0] == np.inf
+
+
 def test_capsule_samples_lie_on_the_surface_with_outward_normals() -> None:
     a, b = np.array([0.0, 0.0, 0.1]), np.array([0.0, 0.2, 0.1])
     points, normals = capsule_surface(a, b, 0.05, 0.01)
