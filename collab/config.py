@@ -9,6 +9,7 @@ strings hold no NUL character.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import math
 import types
 import typing
@@ -472,11 +473,13 @@ NAMED_FILES: tuple[tuple[str, str, str], ...] = (
 
 
 def is_file(path: Path) -> bool:
-    """Path.is_file, False for a name the system refuses (too long, or not encodable)."""
+    """Path.is_file, False also for a name too long for the system (any other error raises)."""
     try:
         return path.is_file()
-    except (OSError, ValueError):
-        return False
+    except OSError as exc:
+        if exc.errno == errno.ENAMETOOLONG:
+            return False
+        raise
 
 
 def with_named_files(config: SessionConfig, folder: Path, where: str) -> SessionConfig:

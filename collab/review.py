@@ -7,6 +7,7 @@ import json
 import math
 import os
 import re
+import shlex
 import subprocess
 import sys
 from collections import Counter
@@ -17,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from collab.recording_files import TIMELINE_CSV
 from perception.errors import CollabError
 
 if TYPE_CHECKING:
@@ -129,10 +131,11 @@ def read_timeline(path: Path) -> Timeline:
     """
     if not path.exists():
         raise CollabError(f"{path}: no such file (expected a .rrd from `collab run --save`)")
-    if path.is_dir() and (path / "timeline.csv").is_file():
+    if path.is_dir() and (path / TIMELINE_CSV).is_file():
         raise CollabError(
-            f"{path} is a recording folder, not a .rrd: its timeline is {path / 'timeline.csv'}; "
-            f"`collab replay {path} --save FILE.rrd` makes a Rerun recording of it to review"
+            f"{path} is a recording folder, not a .rrd: its timeline is {path / TIMELINE_CSV}; "
+            f"`collab replay {shlex.quote(str(path))} --save FILE.rrd` makes a Rerun recording of "
+            "it to review"
         )
     if not path.is_file():
         raise CollabError(f"{path} is not a file (expected a .rrd from `collab run --save`)")

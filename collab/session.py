@@ -497,11 +497,14 @@ def _plain(value: Any) -> Any:
 def load_robot(model: str) -> RobotModel:
     """A shipped robot by name (`lwr4`) or a body description file."""
     shipped = MODELS_DIR / f"{model}.toml"
-    if is_file(shipped):
-        return RobotModel.load(shipped)
     path = Path(model)
-    if is_file(path):
-        return RobotModel.load(path)
+    try:
+        if is_file(shipped):
+            return RobotModel.load(shipped)
+        if is_file(path):
+            return RobotModel.load(path)
+    except OSError as exc:
+        raise CollabError(f"[robot] model {model!r}: cannot read it ({exc})") from exc
     shipped_names = sorted(
         p.stem for p in MODELS_DIR.glob("*.toml") if not p.stem.endswith("_contact")
     )
