@@ -132,6 +132,11 @@ class Contactless:
         self._hand_down = False  # handing over: the hand is below the workspace
 
     @property
+    def handing_over(self) -> bool:
+        """On the way to the hand, waiting for it, or offering the object there."""
+        return self.state in (State.HANDING_OVER, State.OFFERING)
+
+    @property
     def awaiting_take(self) -> bool:
         """Bringing or offering the object to the hand: a contact by that hand means it is taken
         (people reach for what they are handed before it arrives)."""

@@ -18,7 +18,8 @@
 - In the reflex, the reflex's `done` is reflex_done.
 - In collaboration, a person untracked for human_lost_s is human_lost.
 - A gesture made with a hand held out (point, handover, wave) while a hand is within
-  reaching_m of the tool is the person reaching for the robot, not a command.
+  reaching_m of the tool is the person reaching for the robot, not a command; so is one made
+  while the robot is handing an object over (the hand held out, or raised again, for it).
 """
 
 from __future__ import annotations
@@ -83,12 +84,17 @@ class Decisions:
         if mode in (Mode.COEXISTENCE, Mode.CONTACTLESS):
             self._was_detected = False
 
-    def ignore_gesture(self, gesture: str, percepts: Percepts) -> str | None:
+    def ignore_gesture(
+        self, gesture: str, percepts: Percepts, behaviour: Behaviour | None = None
+    ) -> str | None:
         """Why a gesture is no command now, or None: a hand at the robot is reaching for it
-        (taking, guiding), not pointing or holding out for a handover."""
+        (taking, guiding), not pointing or holding out for a handover; during a handover the
+        hand held out is reaching for the object."""
         person = percepts.person
         if gesture not in REACHING_GESTURES or person is None:
             return None
+        if getattr(behaviour, "handing_over", False):
+            return "the robot is handing over: a hand held out is reaching for the object"
         tool = percepts.tool_pose[:3, 3]
         near = min(
             float(np.linalg.norm(hand - tool)) for hand in (person.hand_m, person.other_hand_m)

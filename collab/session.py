@@ -215,7 +215,7 @@ class Session:
         for gesture in self.perception.gestures:
             self._gestures += 1
             self.logger.log_gesture(tick, gesture)
-            why = self.decisions.ignore_gesture(gesture.gesture, percepts)
+            why = self.decisions.ignore_gesture(gesture.gesture, percepts, self._behaviour)
             if why is None:
                 self.fusion.gesture(gesture)
             else:
