@@ -18,7 +18,7 @@ from perception.depth_space import DepthSpaceParams, ObstacleRows, distances_fas
 from perception.obstacle_velocity import PivotFilter
 from perception.obstacles import ObstacleFinder
 from perception.robot import RobotModel
-from perception.selffilter import RobotSelfFilter, _draw_grown
+from perception.selffilter import RobotSelfFilter, load_self_filter
 
 FloatArray = np.ndarray
 IntArray = np.ndarray
@@ -81,15 +81,7 @@ def load_kernels() -> None:
     )
     rows.without_spheres(point, radius, fx=1.0, fy=1.0, cx=0.0, cy=0.0)
     PivotFilter(1).update(0.0, np.zeros((1, 3)))
-    # the capsules' ends as RobotModel.capsules_world gives them (views into one array), and a
-    # camera pose as Camera keeps it (read-only): numba compiles one version per layout
-    ends = np.zeros((2, 2, 3))
-    pose = np.eye(4)
-    pose.setflags(write=False)
-    _draw_grown(
-        ends[:, 0], ends[:, 1], np.zeros(2), pose, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0,
-        np.full((1, 8), np.inf), (0, 0, 0, 0), np.empty((2, 7)),
-    )  # fmt: skip
+    load_self_filter()
 
 
 class DepthPerception:

@@ -79,6 +79,19 @@ class RobotSelfFilter:
             return np.asarray(depth >= self.robot_depth(q))
 
 
+def load_self_filter() -> None:
+    """Compile `_draw_grown` for the arrays a frame passes it: the capsules' ends as
+    RobotModel.capsules_world gives them (views into one array) and the camera's pose as Camera
+    keeps it (read-only); numba compiles one version per layout."""
+    ends = np.zeros((2, 2, 3))
+    pose = np.eye(4)
+    pose.setflags(write=False)
+    _draw_grown(
+        ends[:, 0], ends[:, 1], np.zeros(2), pose, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0,
+        np.full((1, 8), np.inf), (0, 0, 0, 0), np.empty((2, 7)),
+    )  # fmt: skip
+
+
 @numba.njit(cache=True)
 def _draw_grown(
     a: FloatArray,
