@@ -8,7 +8,8 @@ Commands (from collab/fusion.py, through the session):
   there for the person to take the object: `taken` (a contact by that hand, on the way or
   there, or the voice "release") lets go and the tool retracts to the ready pose; after
   handover_timeout_s it retracts anyway, as it does when the hand has not been reached within
-  handover_reach_s of the command (held down, or out of the arm's way). A hand below the
+  handover_reach_s of the command, or of a lowered hand coming up again (held down, or out of
+  the arm's way). A hand below the
   workspace (lowered, or hanging at the person's side) is not followed down to the table: the
   tool waits at the ready pose, out of the way of the hand, until the hand is HAND_UP_M above the
   workspace's floor again (the margin keeps a hand held at the floor from flickering in and out);
@@ -67,9 +68,10 @@ class ContactlessConfig:
         positive = (self.speed_m_s, self.slow_radius_m, self.tolerance_m, self.nudge_m)
         if min(positive) <= 0:
             raise ValueError("contactless speed, slow radius, tolerance and nudge must be > 0")
-        if min(self.handover_timeout_s, self.handover_reach_s, self.release_s) <= 0:
+        if min(self.handover_timeout_s, self.handover_reach_s) <= 0 or self.release_s < 0:
             raise ValueError(
-                "contactless handover_timeout_s, handover_reach_s and release_s must be > 0 [s]"
+                "contactless handover_timeout_s and handover_reach_s must be > 0 [s], "
+                "release_s >= 0 [s]"
             )
         if (
             len(self.workspace_min_m) != 3
@@ -180,7 +182,8 @@ class Contactless:
             if not self.holding:
                 self.events.append("handover: holding nothing, staying")
                 return
-            self._hand_down = False
+            if self.state is not State.HANDING_OVER:  # asked again: the hand is as it was
+                self._hand_down = False
             if self._hand_low(percepts):
                 self._go(State.HANDING_OVER, self._home, percepts.t)
                 self._hand_down = True
@@ -206,6 +209,8 @@ class Contactless:
             if down != self._hand_down:
                 self._hand_down = down
                 self.events.append(HAND_DOWN if down else "handover: the hand is up again")
+                if not down:  # handover_reach_s again from now
+                    self._since = t
             self.goal_m = self._clamp(self._home if down else self._handover_pose(percepts))
         elif self.state is State.FOLLOWING and percepts.person is not None:
             self.goal_m = self._clamp(self._follow_pose(percepts, tool))

@@ -47,6 +47,11 @@ class Decisions:
     def __init__(self, *, collaboration: CollaborationConfig) -> None:
         self.collaboration = collaboration
         self._was_detected = False
+        # the enrolled gestures that ask for a handover: one would restart the handover under way
+        self._asks_handover = {
+            name: command == "handover"
+            for name, command in collaboration.gesture_command_map().items()
+        }
         self.notes: list[str] = []  # what was decided without an event, since last emptied
 
     def events(
@@ -91,9 +96,12 @@ class Decisions:
         (taking, guiding), not pointing or holding out for a handover; during a handover the
         hand held out is reaching for the object."""
         person = percepts.person
+        handing_over = getattr(behaviour, "handing_over", False)
+        if handing_over and self._asks_handover.get(gesture, False):
+            return "the robot is handing over already"
         if gesture not in REACHING_GESTURES or person is None:
             return None
-        if getattr(behaviour, "handing_over", False):
+        if handing_over:
             return "the robot is handing over: a hand held out is reaching for the object"
         tool = percepts.tool_pose[:3, 3]
         near = min(

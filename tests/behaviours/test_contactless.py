@@ -162,6 +162,21 @@ def test_a_hand_held_at_the_workspace_floor_does_not_flicker_the_handover_down(
     assert loop.behaviour.state is State.HANDING_OVER and lowest > 0.2  # [m]
 
 
+def test_asked_again_while_waiting_the_lowered_hand_keeps_its_margin(robot: RobotModel) -> None:
+    """A hand 2 cm above the floor after it was below: still down (5 cm margin), and "hand over"
+    said again does not take the tool down to it."""
+    loop = Loop(robot)
+    loop.person = person((1.0, -0.25, -0.15))
+    loop.command("handover")
+    loop.run(0.5)
+    loop.person = person((0.8, -0.1, 0.07))  # [m] in the margin: not up yet
+    loop.run(1.0)
+    loop.command("handover")
+    loop.run(3.0)
+    assert loop.behaviour.state is State.HANDING_OVER and loop.tool[2] > 0.3  # [m]
+    assert "handover: the hand is up again" not in loop.behaviour.events
+
+
 def test_a_hand_that_stays_down_or_out_of_reach_ends_the_handover_after_the_timeout(
     robot: RobotModel,
 ) -> None:

@@ -45,3 +45,17 @@ def test_a_hand_held_out_during_a_handover_is_reaching_for_the_object(gesture: s
     why = decisions.ignore_gesture(gesture, seen, contactless)
     assert why is not None and "handing over" in why
     assert decisions.ignore_gesture("stop", seen, contactless) is None  # not a reaching gesture
+
+
+def test_an_enrolled_gesture_asking_for_a_handover_does_not_restart_one() -> None:
+    robot = RobotModel.default()
+    collaboration = CollaborationConfig(
+        gesture_templates="enrolled.json", gesture_commands=("offer=handover", "circle=follow")
+    )
+    decisions = Decisions(collaboration=collaboration)
+    seen = percepts(robot, (0.9, 0.1, -0.15))
+    contactless = Contactless()
+    contactless.command(ContactlessCommand(name="handover"), seen)
+    why = decisions.ignore_gesture("offer", seen, contactless)
+    assert why == "the robot is handing over already"
+    assert decisions.ignore_gesture("circle", seen, contactless) is None  # follow: a command
