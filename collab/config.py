@@ -482,14 +482,23 @@ def is_file(path: Path) -> bool:
         raise
 
 
+def shipped_model(model: str) -> Path | None:
+    """The body description of a shipped robot model named `model` (a plain name: `lwr4`), or
+    None (a path, or no such model)."""
+    from perception.models import MODELS_DIR
+
+    if not model or Path(model).name != model:
+        return None
+    path = MODELS_DIR / f"{model}.toml"
+    return path if is_file(path) else None
+
+
 def with_named_files(config: SessionConfig, folder: Path, where: str) -> SessionConfig:
     """The config with the relative paths of the files it names made absolute, found in
     `folder`: NAMED_FILES, a robot body description, a vosk model, the utterances' WAVs."""
-    from perception.models import MODELS_DIR
-
     named = [(section, key, True) for section, key, _ in NAMED_FILES]  # (..., must be a file)
     named.append(("voice", "vosk_model", False))
-    if not is_file(MODELS_DIR / f"{config.robot.model}.toml"):  # not a shipped model's name
+    if not shipped_model(config.robot.model):
         named.append(("robot", "model", False))
     sections: dict[str, Any] = {}
     for section, key, must_exist in named:

@@ -24,7 +24,13 @@ from behaviours.percepts import Percepts
 from behaviours.physical import HandGuiding
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from behaviours.reflex import Reflex
-from collab.config import CollaborationConfig, SessionConfig, WaypointConfig, is_file
+from collab.config import (
+    CollaborationConfig,
+    SessionConfig,
+    WaypointConfig,
+    is_file,
+    shipped_model,
+)
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
 from collab.fusion import Command, Fusion, VoiceInput
@@ -496,10 +502,10 @@ def _plain(value: Any) -> Any:
 
 def load_robot(model: str) -> RobotModel:
     """A shipped robot by name (`lwr4`) or a body description file."""
-    shipped = MODELS_DIR / f"{model}.toml"
+    shipped = shipped_model(model)
     path = Path(model)
     try:
-        if is_file(shipped):
+        if shipped is not None:
             return RobotModel.load(shipped)
         if is_file(path):
             return RobotModel.load(path)

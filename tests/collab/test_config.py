@@ -95,3 +95,13 @@ def test_a_named_file_that_is_not_there_is_an_error_naming_its_key(tmp_path: Pat
     (tmp_path / "scenario.toml").write_text('[voice]\nvocabulary = "words.toml"\n')
     with pytest.raises(CollabError, match=r"\[voice\] vocabulary: cannot read .*words\.toml"):
         load_session_config(str(tmp_path / "scenario.toml"))
+
+
+def test_a_shipped_model_is_a_plain_name() -> None:
+    from collab.config import shipped_model
+
+    found = shipped_model("lwr4")
+    assert found is not None and found.name == "lwr4.toml"
+    assert shipped_model(str(found)) is None  # a path is a body description file, not a name
+    assert shipped_model("lwr" + "9" * 400) is None  # too long for a file name: no model
+    assert shipped_model("") is None
