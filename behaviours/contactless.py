@@ -9,11 +9,10 @@ Commands (from collab/fusion.py, through the session):
   there, or the voice "release") lets go and the tool retracts to the ready pose; after
   handover_timeout_s it retracts anyway, as it does when the hand has not been reached within
   handover_reach_s of the command, or of a lowered hand coming up again (held down, or out of
-  the arm's way). A hand below the
-  workspace (lowered, or hanging at the person's side) is not followed down to the table: the
-  tool waits at the ready pose, out of the way of the hand, until the hand is HAND_UP_M above the
-  workspace's floor again (the margin keeps a hand held at the floor from flickering in and out);
-  meanwhile nothing is handed over;
+  the arm's way). A hand below the workspace (lowered, or hanging at the person's side) is not
+  followed down to the table: the tool waits at the ready pose, out of the way of the hand,
+  until the hand is HAND_UP_M above the workspace's floor again (the margin keeps a hand held at
+  the floor from flickering in and out); meanwhile nothing is handed over;
 - `follow`: the tool keeps follow_distance_m from the hand, on the line from the hand to the tool;
 - `nudge(direction)`: the goal moves by nudge_m: left/right in the person's frame (their left as
   they face the robot; +y of W when nobody is tracked), up/down along z of W;
