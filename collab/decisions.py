@@ -48,10 +48,11 @@ class Decisions:
         self.collaboration = collaboration
         self._was_detected = False
         # the enrolled gestures that ask for a handover: one would restart the handover under way
-        self._asks_handover = {
-            name: command == "handover"
+        self._handover_gestures = frozenset(
+            name
             for name, command in collaboration.gesture_command_map().items()
-        }
+            if command == "handover"
+        )
         self.notes: list[str] = []  # what was decided without an event, since last emptied
 
     def events(
@@ -97,7 +98,7 @@ class Decisions:
         hand held out is reaching for the object."""
         person = percepts.person
         handing_over = getattr(behaviour, "handing_over", False)
-        if handing_over and self._asks_handover.get(gesture, False):
+        if handing_over and gesture in self._handover_gestures:
             return "the robot is handing over already"
         if gesture not in REACHING_GESTURES or person is None:
             return None
