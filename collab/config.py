@@ -9,7 +9,6 @@ strings hold no NUL character.
 from __future__ import annotations
 
 import dataclasses
-import errno
 import math
 import types
 import typing
@@ -41,7 +40,7 @@ from collab.sim.settings import (
     UtteranceConfig,
 )
 from perception.errors import CollabError
-from perception.files import read_toml
+from perception.files import is_file, read_toml
 
 # --- sections -----------------------------------------------------------------------------------
 
@@ -470,16 +469,6 @@ NAMED_FILES: tuple[tuple[str, str, str], ...] = (
     ("collaboration", "gesture_templates", GESTURE_TEMPLATES_JSON),
     ("voice", "vocabulary", VOCABULARY_TOML),
 )
-
-
-def is_file(path: Path) -> bool:
-    """Path.is_file, False also for a name too long for the system (any other error raises)."""
-    try:
-        return path.is_file()
-    except OSError as exc:
-        if exc.errno == errno.ENAMETOOLONG:
-            return False
-        raise
 
 
 def shipped_model(model: str) -> Path | None:

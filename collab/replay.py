@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 from collab.outputs import add_output_arguments, open_loggers, report
 from perception.errors import CollabError
+from perception.files import is_file
 from speech.audio import CHUNK_S
 
 if TYPE_CHECKING:
@@ -37,7 +38,7 @@ def replay_config(recording: Recording) -> SessionConfig:
     config = from_mapping(SessionConfig, recording.config, where=where)
     for section, key, _ in NAMED_FILES:
         value = getattr(getattr(config, section), key)
-        if value and not (recording.directory / value).is_file():
+        if value and not is_file(recording.directory / value):
             raise CollabError(
                 f"{where}: [{section}] {key} names {value!r} but the recording has no such file"
             )

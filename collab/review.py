@@ -20,6 +20,7 @@ import numpy as np
 
 from collab.recording_files import TIMELINE_CSV
 from perception.errors import CollabError
+from perception.files import is_file
 
 if TYPE_CHECKING:
     from collab.viz import RecordedSeries, Recording
@@ -131,13 +132,13 @@ def read_timeline(path: Path) -> Timeline:
     """
     if not path.exists():
         raise CollabError(f"{path}: no such file (expected a .rrd from `collab run --save`)")
-    if path.is_dir() and (path / TIMELINE_CSV).is_file():
+    if path.is_dir() and is_file(path / TIMELINE_CSV):
         raise CollabError(
             f"{path} is a recording folder, not a .rrd: its timeline is {path / TIMELINE_CSV}; "
             f"`collab replay {shlex.quote(str(path))} --save FILE.rrd` makes a Rerun recording of "
             "it to review"
         )
-    if not path.is_file():
+    if not is_file(path):
         raise CollabError(f"{path} is not a file (expected a .rrd from `collab run --save`)")
     from collab.viz import read_recording  # Rerun's reader: only when a file is read
 

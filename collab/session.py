@@ -24,13 +24,7 @@ from behaviours.percepts import Percepts
 from behaviours.physical import HandGuiding
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from behaviours.reflex import Reflex
-from collab.config import (
-    CollaborationConfig,
-    SessionConfig,
-    WaypointConfig,
-    is_file,
-    shipped_model,
-)
+from collab.config import CollaborationConfig, SessionConfig, WaypointConfig, shipped_model
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
 from collab.decisions import COLLABORATING, Decisions
 from collab.fusion import Command, Fusion, VoiceInput
@@ -50,6 +44,7 @@ from collab.watchdogs import Change, Watchdogs
 from perception.background import BackgroundModel
 from perception.contact import ContactEstimator
 from perception.errors import CollabError
+from perception.files import is_file
 from perception.gesture_templates import GestureTemplate, read_templates
 from perception.gestures import GestureRecognizer
 from perception.models import MODELS_DIR

@@ -7,6 +7,7 @@ UnicodeDecodeError or RecursionError from inside the standard library.
 
 from __future__ import annotations
 
+import errno
 import gzip
 import io
 import tomllib
@@ -19,6 +20,16 @@ from perception.errors import CollabError
 #: [bytes] the most a gzip file may decompress to: far beyond any skeleton recording (an hour
 #: at 30 Hz is about 70 MB), small enough that a "gzip bomb" cannot exhaust the memory.
 MAX_DECOMPRESSED_BYTES = 1 << 30
+
+
+def is_file(path: Path) -> bool:
+    """Path.is_file, False also for a name too long for the system (any other error raises)."""
+    try:
+        return path.is_file()
+    except OSError as exc:
+        if exc.errno == errno.ENAMETOOLONG:
+            return False
+        raise
 
 
 def shown(path: Path) -> str:

@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from perception.errors import CollabError
-from perception.files import read_text, read_toml, shown
+from perception.files import is_file, read_text, read_toml, shown
 from perception.models import LWR4
 from perception.robot_files import (
     check_model,
@@ -177,7 +177,7 @@ class RobotModel:
         if not (isinstance(urdf, str) and urdf.strip()):
             raise CollabError(f'{body}: needs a key urdf = "<file>.urdf" naming the robot\'s URDF')
         urdf_path = body.parent / urdf
-        if not urdf_path.is_file():
+        if not is_file(urdf_path):
             raise CollabError(
                 f"{body}: urdf = {urdf!r}: cannot read robot URDF {shown(urdf_path)}: no such file"
             )

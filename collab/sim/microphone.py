@@ -17,6 +17,7 @@ import numpy as np
 
 from collab.sim.settings import MicrophoneConfig, UtteranceConfig
 from perception.errors import CollabError
+from perception.files import is_file
 from speech.audio import CHUNK_SAMPLES, AudioChunk
 from speech.wav import SAMPLE_RATE_HZ, read_wav
 
@@ -45,7 +46,7 @@ class SimulatedMicrophone:
         self._sounds: list[tuple[int, np.ndarray]] = []  # (first sample, samples)
         for utterance in utterances:
             path = Path(utterance.wav)
-            if not path.is_file():
+            if not is_file(path):
                 raise CollabError(f"utterance {utterance.wav}: no such WAV file")
             samples = read_wav(path).astype(np.float64) * 10.0 ** (utterance.gain_db / 20.0)
             self._sounds.append((round(utterance.at_s * SAMPLE_RATE_HZ), samples))

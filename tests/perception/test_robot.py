@@ -227,3 +227,11 @@ def test_the_reach_bounds_every_posture_and_the_stretched_arm_meets_it(robot: Ro
     assert max(far) <= reach
     stretched = float(np.linalg.norm(robot.tool_pose(np.zeros(robot.nq))[:3, 3] - origin))
     assert stretched == pytest.approx(reach, abs=1e-9)  # the LWR stands straight up at q = 0
+
+
+def test_a_urdf_name_too_long_for_the_system_is_no_such_file(tmp_path: Path) -> None:
+    """Found by the body fuzz test: the name reached os.stat and raised OSError."""
+    body = tmp_path / "arm.toml"
+    body.write_text('urdf = "lwr' + "9" * 400 + '.urdf"\n')
+    with pytest.raises(CollabError, match=r"cannot read robot URDF .*: no such file"):
+        RobotModel.load(body)
