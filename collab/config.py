@@ -445,13 +445,17 @@ def scenario_path(name_or_path: str | None) -> Path:
     if name_or_path is None:
         name_or_path = DEFAULT_SCENARIO
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.is_file():
-        if not candidate.is_file():
+    if candidate.suffix == ".toml" or is_file(candidate):
+        if not is_file(candidate):
             state = "is not a file" if candidate.exists() else "does not exist"
             raise CollabError(f"scenario file {candidate} {state}")
         return candidate
     shipped = resources.files("collab.scenarios") / f"{name_or_path}.toml"
-    if not shipped.is_file():  # a folder of that name (a recording, say) does not hide a scenario
+    try:
+        known = shipped.is_file()  # a folder of that name (a recording, say) hides no scenario
+    except OSError:  # a name too long for the system
+        known = False
+    if not known:
         raise CollabError(
             f"no scenario named {name_or_path!r}; shipped: {', '.join(scenario_names())} "
             "(or give the path of a .toml file)"
@@ -495,7 +499,7 @@ def with_named_files(config: SessionConfig, folder: Path, where: str) -> Session
         value = getattr(table, key)
         if value:
             found = _beside(folder, value, f"{where}: {section}: {key}")
-            if must_exist and not found.is_file():
+            if must_exist and not is_file(found):
                 raise CollabError(f"{where}: [{section}] {key}: cannot read {found}: No such file")
             sections[section] = dataclasses.replace(table, **{key: str(found)})
     speech = tuple(

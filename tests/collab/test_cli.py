@@ -102,6 +102,13 @@ def test_an_unknown_scenario_is_a_clear_error(capsys: pytest.CaptureFixture[str]
     assert "no scenario named 'no_such_scenario'; shipped: " in capsys.readouterr().err
 
 
+def test_a_scenario_name_too_long_for_a_file_is_no_such_scenario(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["run", "s" * 400, "--quiet", "--duration", "0.1"]) == 2
+    assert capsys.readouterr().err.startswith("collab: error: no scenario named 'sss")
+
+
 def test_a_bad_duration_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         main(["run", "--duration", "-3"])
@@ -126,6 +133,11 @@ BAD_SCENARIOS = {
     "model_name_too_long": (  # too long a file name for the system (a fuzzed scenario's)
         "[robot]\nmodel = 'lwr" + "9" * 400 + "'",
         r"\[robot\] model .* is neither a shipped model",
+    ),
+    "named_file_too_long": (
+        "[collaboration]\ngesture_templates = '" + "g" * 400 + ".json'\n"
+        "gesture_commands = ['circle=stop']",
+        r"\[collaboration\] gesture_templates: cannot read .*: No such file",
     ),
     "tool_link_without_points": (
         "[collaboration]\ntool_links = ['link_1']",
