@@ -88,14 +88,7 @@ class PerceptionStack:
         # control points on the tool links (contact there is intentional), or for all of them
         # while the hand guides the robot
         self.hand_left_out = False
-        self._tool_points = np.array(
-            [
-                i
-                for i, point in enumerate(robot.control_points)
-                if point.link in self.collaboration.tool_links
-            ],
-            dtype=np.int64,
-        )
+        self._tool_points = robot.control_points_on(self.collaboration.tool_links)
         self.skeleton: Skeleton | None = None  # the latest tracked skeleton, in W
         self.skeleton_t: float | None = None  # [s] when a skeleton was last tracked
         self.estimator = contact

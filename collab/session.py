@@ -643,7 +643,7 @@ def build_simulated_session(
             f"collaboration tool_links {unknown_links} are not links of the robot; "
             f"links: {', '.join(robot.links)}"
         )
-    if not any(point.link in config.collaboration.tool_links for point in robot.control_points):
+    if not len(robot.control_points_on(config.collaboration.tool_links)):
         raise CollabError(
             f"collaboration tool_links {list(config.collaboration.tool_links)} carry none of the "
             "robot's control points, so the tool would flee the collaborating hand; control "

@@ -48,14 +48,14 @@ def _obstacle_rows(
     """The obstacle pixels as CSR rows (row_start, columns, depths), specks dropped, in one pass
     over the image: each row's obstacle pixels (into a one-row buffer that stays in the cache),
     their runs, then union-find over touching runs and the kept runs' pixels.
-    `runs` (3, h ceil(w / 2) + 1), `row_first` (h + 1,) and `hit` (w rounded up to 8,) uint8 are
+    `runs` (2, h ceil(w / 2) + 1), `row_first` (h + 1,) and `hit` (w rounded up to 8,) uint8 are
     scratch space, kept by the caller: fresh arrays of that size every frame would cost more
     than the work."""
     h, w = depth.shape
     u0, u1, v0, v1 = window
     words = hit.view(np.uint64)  # eight pixels at a time: most of a frame is no obstacle
     n_words = words.shape[0]
-    starts, ends, run_row = runs[0], runs[1], runs[2]
+    starts, ends = runs[0], runs[1]
     n = 0
     for v in range(h):
         row_first[v] = n
@@ -96,7 +96,7 @@ def _obstacle_rows(
                     continue
             if hit[u]:
                 if not inside:
-                    starts[n], run_row[n] = u, v
+                    starts[n] = u
                     inside = True
             elif inside:
                 ends[n] = u - 1
@@ -162,7 +162,7 @@ class ObstacleFinder:
         self.occupied = no_reading == "occupied"
         self.near_range_m = near_range_m
         # at most one run every other pixel: ceil(w / 2) a row
-        self._runs = np.empty((3, height * ((width + 1) // 2) + 1), dtype=np.int64)
+        self._runs = np.empty((2, height * ((width + 1) // 2) + 1), dtype=np.int64)
         self._row_first = np.zeros(height + 1, dtype=np.int64)
         # one row in whole 8-pixel words (the padding never hits)
         self._hit = np.zeros(-(-width // 8) * 8, dtype=np.uint8)

@@ -9,7 +9,7 @@ velocity of the point in W, the angular rows the angular velocity in W.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +32,7 @@ from perception.robot_files import (
 )
 
 FloatArray = np.ndarray
+IntArray = np.ndarray
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -383,6 +384,13 @@ class RobotModel:
         """6 x nq Jacobian of the tool frame: rows (v_x, v_y, v_z, w_x, w_y, w_z) in W."""
         self._check_q(q)
         return np.array(pin.computeFrameJacobian(self._model, self._data, q, self._tool_id, _LWA))
+
+    def control_points_on(self, links: Collection[str]) -> IntArray:
+        """The indices of the control points on these links, in order."""
+        return np.array(
+            [i for i, point in enumerate(self.control_points) if point.link in links],
+            dtype=np.int64,
+        )
 
     def control_point_positions(self, q: FloatArray) -> FloatArray:
         """(n, 3) positions of the control points in W [m]."""

@@ -13,13 +13,11 @@ import numba
 import numpy as np
 
 from perception.camera import Camera
-from perception.render import draw_capsules_depth, render_capsules_into
+from perception.render import draw_capsules_depth
 from perception.robot import RobotModel
 
 FloatArray = np.ndarray
 BoolArray = np.ndarray
-
-ROBOT_LABEL = 1
 
 
 class RobotSelfFilter:
@@ -67,11 +65,6 @@ class RobotSelfFilter:
     def window(self) -> tuple[int, int, int, int]:
         """[u0, u1) x [v0, v1): the last `robot_depth` is inf outside it."""
         return self._window
-
-    def draw_into(self, depth: FloatArray, q: FloatArray) -> tuple[int, int, int, int]:
-        """Draw the grown robot into a depth buffer (z-buffered: each pixel keeps the nearer);
-        returns the window [u0, u1) x [v0, v1) it may have changed."""
-        return render_capsules_into(depth, None, self.camera, self.grown_capsules(q), ROBOT_LABEL)
 
     def mask(self, depth: FloatArray, q: FloatArray) -> BoolArray:
         """Pixels that are the robot or lie behind it."""

@@ -145,9 +145,7 @@ def run(args: argparse.Namespace) -> int:
     fast_build = partial(kdtree_pipeline, fast_build=True)
     fast_build(perception, frames[0], q)
     collaboration = CollaborationConfig()
-    tool_points = np.array(
-        [i for i, p in enumerate(scene.robot.control_points) if p.link in collaboration.tool_links]
-    )
+    tool_points = scene.robot.control_points_on(collaboration.tool_links)
     # Each frame through every pipeline in turn, so that a slower spell of the machine slows
     # them alike; each finds the frame in the cache as warm as the others (the frame's obstacles
     # found once before each k-d tree pass, as before the depth-space frame).
