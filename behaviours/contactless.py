@@ -184,9 +184,8 @@ class Contactless:
             if self.state is not State.HANDING_OVER:  # asked again: the hand is as it was
                 self._hand_down = False
             if self._hand_low(percepts):
-                self._go(State.HANDING_OVER, self._home, percepts.t)
+                self._go(State.HANDING_OVER, self._home, percepts.t, say=HAND_DOWN)
                 self._hand_down = True
-                self.events.append(HAND_DOWN)
                 return
             self._go(State.HANDING_OVER, self._handover_pose(percepts), percepts.t)
         elif name == "follow":
@@ -251,13 +250,17 @@ class Contactless:
 
     # --- helpers -------------------------------------------------------------------------------
 
-    def _go(self, state: State, goal: FloatArray | None, t: float) -> None:
+    def _go(self, state: State, goal: FloatArray | None, t: float, *, say: str = "") -> None:
+        """Head for `goal` in `state`; the event is `say` (else the state) and where to."""
         self.state, self._since, self._arrived = state, t, False
         self.goal_m = None if goal is None else self._clamp(goal)
         if self.goal_m is not None and goal is not None and np.any(self.goal_m != goal):
             self.events.append("goal clamped into the workspace")
-        where = "" if self.goal_m is None else " to ({:.2f}, {:.2f}, {:.2f}) m".format(*self.goal_m)
-        self.events.append(f"{state.value}{where}")
+        if self.goal_m is None:
+            where = ""
+        else:
+            where = (" " if say else " to ") + "({:.2f}, {:.2f}, {:.2f}) m".format(*self.goal_m)
+        self.events.append(f"{say or state.value}{where}")
 
     def _release(self, t: float, *, then: State) -> None:
         self.holding = False

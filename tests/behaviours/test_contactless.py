@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from behaviours.avoidance import SafetyFilter
-from behaviours.contactless import Contactless, ContactlessCommand, ContactlessConfig, State
+from behaviours.contactless import (
+    HAND_DOWN,
+    Contactless,
+    ContactlessCommand,
+    ContactlessConfig,
+    State,
+)
 from behaviours.percepts import Percepts
 from perception.person import PersonPercept
 from perception.robot import JointState, RobotModel
@@ -168,6 +174,8 @@ def test_asked_again_while_waiting_the_lowered_hand_keeps_its_margin(robot: Robo
     loop = Loop(robot)
     loop.person = person((1.0, -0.25, -0.15))
     loop.command("handover")
+    ready = "({:.2f}, {:.2f}, {:.2f}) m".format(*ContactlessConfig().ready_m)
+    assert loop.behaviour.events == [f"{HAND_DOWN} {ready}"]  # not "handing over to" it
     loop.run(0.5)
     loop.person = person((0.8, -0.1, 0.07))  # [m] in the margin: not up yet
     loop.run(1.0)
