@@ -19,7 +19,8 @@
 - In collaboration, a person untracked for human_lost_s is human_lost.
 - A gesture made with a hand held out (point, handover, wave) while a hand is within
   reaching_m of the tool is the person reaching for the robot, not a command; so is one made
-  while the robot is handing an object over (the hand held out, or raised again, for it).
+  while the robot is handing an object over (the hand held out, or raised again, for it). An
+  ignored point is still a target for "put it there" or "go there" (the session's doing).
 """
 
 from __future__ import annotations

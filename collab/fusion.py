@@ -5,6 +5,8 @@
   says so in the notes).
 - A deictic voice command ("put it there", "go there") takes its target from a pointing gesture
   within `deictic_window_s` of the end of speech, before or after it; without one it is dropped.
+  A pointing gesture that is no command of its own (`pointed`: the session's decisions took it
+  for the person reaching) still gives a deictic command its target.
 - A command waits `conflict_window_s` before it is issued, so that the other modality can agree
   or disagree; `stop`, the safest, is issued at once. When the two modalities propose different
   commands within the window the safer wins (SAFETY, safest first) and the other is dropped;
@@ -155,6 +157,17 @@ class Fusion:
         if event.gesture == "point":
             self._points.append(candidate)
         self._offer(candidate)
+
+    def pointed(self, event: GestureEvent) -> None:
+        """A pointing gesture that is no command: only a target for "put it there" or "go there"."""
+        if "target_m" not in event.params:
+            return
+        target = tuple(float(v) for v in event.params["target_m"])
+        label = f"gesture point at {event.t:.2f} s"
+        self._points.append(
+            _Candidate(name="point", modality="gesture", t=event.t, label=label,
+                       data={"target_m": target})
+        )  # fmt: skip
 
     def voice(self, event: VoiceInput) -> None:
         label = f'voice "{event.text}" at {event.t:.2f} s'

@@ -221,6 +221,8 @@ class Session:
                 self.fusion.gesture(gesture)
             else:
                 self.logger.log_text(t, tick, f"gesture {gesture.gesture} ignored: {why}")
+                if gesture.gesture == "point":  # where, for "put it there" said with it
+                    self.fusion.pointed(gesture)
         for voice in voices:
             self._heard(voice, tick)
         commands = self.fusion.update(t)

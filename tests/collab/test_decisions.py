@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from behaviours.command import JointReference
 from behaviours.contactless import Contactless, ContactlessCommand
 from behaviours.percepts import Percepts
-from collab.config import CollaborationConfig
+from collab.config import CollaborationConfig, load_session_config
 from collab.decisions import Decisions
+from collab.loggers import NullLogger
+from collab.session import build_simulated_session
+from collab.sim.settings import MotionConfig, UtteranceConfig
 from perception.person import PersonPercept
 from perception.robot import JointState, RobotModel
 
@@ -59,3 +65,42 @@ def test_an_enrolled_gesture_asking_for_a_handover_does_not_restart_one() -> Non
     why = decisions.ignore_gesture("offer", seen, contactless)
     assert why == "the robot is handing over already"
     assert decisions.ignore_gesture("circle", seen, contactless) is None  # follow: a command
+
+
+class Texts(NullLogger):
+    def __init__(self) -> None:
+        self.texts: list[str] = []
+
+    def log_text(self, t: float, tick: int, text: str, level: str = "INFO") -> None:
+        self.texts.append(text)
+
+
+def test_put_it_there_said_while_handing_over_places_the_object_where_the_person_points() -> None:
+    """The handover scenario's "hand over" said with the hands down, then the person points at
+    the table and says "put it there": the point is no command (the robot is handing over), but
+    it is where the robot puts the object."""
+    base = load_session_config("handover")
+    motions = list(base.human.motions)
+    reach = next(i for i, m in enumerate(motions) if m.kind == "reach")
+    human = dataclasses.replace(
+        base.human,
+        motions=(
+            *motions[:reach],
+            MotionConfig(kind="stand", duration_s=2.0),
+            MotionConfig(kind="gesture", gesture="point", to_m=(0.45, -0.3, 0.0), duration_s=1.5),
+            MotionConfig(kind="stand", duration_s=4.0),
+        ),
+    )
+    wav = Path(__file__).resolve().parents[2] / "recordings/speech/put_it_there/flite-slt.wav"
+    speech = (*base.speech, UtteranceConfig(at_s=14.5, wav=str(wav)))
+    logger = Texts()
+    config = dataclasses.replace(base, duration_s=21.0, human=human, speech=speech)
+    build_simulated_session(config, logger=logger).run()
+    texts = logger.texts
+    assert any(t.startswith("gesture point ignored: the robot is handing over") for t in texts)
+    bound = [t for t in texts if t.startswith('fusion: voice "put it there"')]
+    assert len(bound) == 1 and bound[0].endswith("-> place at the point")
+    placing = [t for t in texts if t.startswith("contactless: placing to")]
+    assert placing and "released the object" in " ".join(texts)
+    x, y = (float(v) for v in placing[0].split("(")[1].split(",")[:2])
+    assert np.hypot(x - 0.45, y + 0.3) < 0.1  # [m] where it was pointed

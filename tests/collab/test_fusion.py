@@ -52,6 +52,19 @@ def test_put_it_there_binds_to_a_point_within_the_window(voice_t: float) -> None
     assert any("at the point" in note for note in fusion.notes)
 
 
+def test_a_point_that_is_no_command_is_still_the_target_of_put_it_there() -> None:
+    """A point the session took for reaching (during a handover) issues nothing of its own."""
+    fusion = Fusion()
+    fusion.pointed(point(1.0))
+    assert run(fusion, 4.0) == []
+    fusion = Fusion()
+    fusion.pointed(point(1.0))
+    fusion.voice(said("put_there", "put it there", 2.0))
+    (place,) = run(fusion, 4.0)
+    assert place.name == "place" and place.data["target_m"] == TARGET
+    assert place.inputs == ('voice "put it there" at 2.00 s', "gesture point at 1.00 s")
+
+
 def test_a_deictic_command_without_pointing_is_dropped_and_says_why() -> None:
     fusion = Fusion()
     fusion.voice(said("go_there", "go there", 1.0))
