@@ -19,14 +19,16 @@ class Reflex:
     direction: the robot gives way) by the minimum-norm joint velocity
     dq = J_c^T (J_c J_c^T + lambda^2 I)^-1 v; without one, the joints move along r/|r|, the
     residual itself (De Luca's joint-space reflex: r^T dq > 0, so the contact's power is
-    positive and the robot yields). The speed tapers to a tenth as the largest displacement of
-    any control point (or the contact point) since the contact nears distance_m, and the
-    reflex holds once it is reached, so the bound holds within the little the safety filter
-    needs to brake from there; `done` then turns true once the reference is at rest, or
-    settle_s after the hold began (the safety filter's repulsion from a person nearby may keep
-    it moving) (the session fires reflex_done). Without any contact percept it only holds. A
-    collision during the reflex starts it again (the session initialises it anew): each onset
-    moves the robot up to distance_m from where it is then.
+    positive and the robot yields). The points are the control points, the contact point and
+    points on the capsules' surfaces (the control points lie on the links' axes: a turn about
+    one, as a residual at the last joint asks for, moves none of them). The fastest moves at
+    speed_m_s, tapering to a tenth as the largest displacement since the contact, plus the
+    distance it will coast while the safety filter brakes, nears distance_m; the reflex holds
+    once that is reached, so the bound holds. `done` then turns true once the reference is at
+    rest, or settle_s after the hold began (the safety filter's repulsion from a person nearby
+    may keep it moving) (the session fires reflex_done). Without any contact percept it only
+    holds. A collision during the reflex starts it again (the session initialises it anew):
+    each onset moves the robot up to distance_m from where it is then.
     """
 
     name = "reflex"
@@ -95,7 +97,7 @@ class Reflex:
         q = percepts.reference.q
         if not self._finished:
             travelled = float(np.linalg.norm(self._points(q) - self._start_points, axis=1).max())
-            remaining = self.distance_m - travelled
+            remaining = self.distance_m - travelled - self._coast_m(q, percepts.reference.dq)
             if remaining <= 0 or percepts.t - self._start_t >= self.timeout_s:
                 self._finished = True
                 self._finished_t = percepts.t
@@ -113,7 +115,7 @@ class Reflex:
         self._finished = True
 
     def _points(self, q: FloatArray) -> FloatArray:
-        points = self.robot.control_point_positions(q)
+        points = np.vstack([self.robot.control_point_positions(q), self.robot.surface_points(q)])
         if self._contact_point is not None:
             link, point_link = self._contact_point
             T = self.robot.link_pose(q, link)
@@ -129,6 +131,22 @@ class Reflex:
         else:
             assert self._joint_direction is not None
             dq = self._joint_direction.copy()
-        # The fastest control point moves at `speed`.
-        fastest = float(np.linalg.norm(self.robot.control_point_jacobians(q) @ dq, axis=1).max())
+        fastest = self._fastest_m_s(q, dq)
         return dq * (speed / fastest) if fastest > 0 else dq
+
+    def _fastest_m_s(self, q: FloatArray, dq: FloatArray) -> float:
+        """[m/s] the speed of the fastest point at joint velocity dq (by a difference)."""
+        largest = float(np.abs(dq).max())
+        if largest == 0:
+            return 0.0
+        step = 1e-7 / largest  # [s] a turn of 1e-7 rad at most
+        moved = np.linalg.norm(self._points(q + step * dq) - self._points(q), axis=1).max()
+        return float(moved) / step
+
+    def _coast_m(self, q: FloatArray, dq: FloatArray) -> float:
+        """[m] about how far the fastest point goes while the safety filter brakes from dq: its
+        speed times half the longest joint's braking time, |dq|/a + a/j with the jerk limit (an
+        upper bound of the jerk-limited stop's time)."""
+        robot = self.robot
+        brake_s = float(np.max(np.abs(dq) / robot.ddq_max + robot.ddq_max / robot.dddq_max))
+        return 0.5 * brake_s * self._fastest_m_s(q, dq)

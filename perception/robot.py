@@ -133,6 +133,24 @@ def _points_world(
             )
 
 
+def _around_ends(ends: FloatArray, radius: FloatArray) -> FloatArray:
+    """(n, 2, 3) capsule ends -> (10 n, 3): each end, then four points at the radius around it,
+    across the capsule's axis (any two directions across it for a sphere)."""
+    out = []
+    for (a, b), r in zip(ends, radius, strict=True):
+        axis = b - a
+        if float(np.linalg.norm(axis)) < 1e-9:
+            axis = np.array([0.0, 0.0, 1.0])
+        axis = axis / np.linalg.norm(axis)
+        helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        u = np.cross(axis, helper)
+        u /= np.linalg.norm(u)
+        v = np.cross(axis, u)
+        for end in (a, b):
+            out += [end, end + r * u, end - r * u, end + r * v, end - r * v]
+    return np.array(out, dtype=float).reshape(-1, 3)
+
+
 class RobotModel:
     """A serial arm loaded from a URDF and its body description (a TOML file beside it).
 
@@ -323,6 +341,8 @@ class RobotModel:
             [model.frames[i].parentJoint for i in self._cp_ids], dtype=np.int64
         )
         self._cp_local = np.array([model.frames[i].placement.translation for i in self._cp_ids])
+        self._surface_joints = np.repeat(self._ends_joints, 5)
+        self._surface_local = _around_ends(self._capsule_ends_joint, self.capsule_radius)
 
         # An arm whose mass matrix is singular (massless links, no armature) has no dynamics.
         q_mid = 0.5 * (self.q_min + self.q_max)
@@ -404,6 +424,22 @@ class RobotModel:
             return out
         pin.framesForwardKinematics(self._model, self._data, q)
         return np.array([self._data.oMf[i].translation for i in self._cp_ids])
+
+    def surface_points(self, q: FloatArray) -> FloatArray:
+        """(10 n, 3) points of the n capsules in W [m]: each end, and four around it at the
+        capsule's radius across its axis, so that a turn about the axis moves some of them."""
+        self._check_q(q)
+        out = np.empty((len(self._surface_joints), 3))
+        if self._fast:
+            _joint_poses(
+                np.asarray(q, dtype=float), self._parents, self._placements, self._axes, self._poses
+            )
+        else:
+            pin.forwardKinematics(self._model, self._data, q)
+            for j in range(1, self._model.njoints):
+                self._poses[j] = self._data.oMi[j].homogeneous
+        _points_world(self._poses, self._surface_joints, self._surface_local, out)
+        return out
 
     def control_point_jacobians(self, q: FloatArray) -> FloatArray:
         """(n, 3, nq) linear Jacobians of the control points in W."""

@@ -75,17 +75,15 @@ def point_world(robot: RobotModel, q: np.ndarray) -> np.ndarray:
 
 
 def largest_displacement(robot: RobotModel, trajectory: np.ndarray) -> float:
-    start = np.vstack(
-        [robot.control_point_positions(trajectory[0]), point_world(robot, trajectory[0])]
-    )
-    return max(
-        float(
-            np.linalg.norm(
-                np.vstack([robot.control_point_positions(q), point_world(robot, q)]) - start, axis=1
-            ).max()
+    """[m] of the control points, the contact point and the capsules' surfaces."""
+
+    def points(q: np.ndarray) -> np.ndarray:
+        return np.vstack(
+            [robot.control_point_positions(q), point_world(robot, q), robot.surface_points(q)]
         )
-        for q in trajectory[::20]
-    )
+
+    start = points(trajectory[0])
+    return max(float(np.linalg.norm(points(q) - start, axis=1).max()) for q in trajectory[::20])
 
 
 def test_the_contact_point_moves_away_along_the_force_and_no_further_than_allowed(
@@ -110,6 +108,20 @@ def test_without_a_force_it_yields_along_the_residual_in_joint_space(robot: Robo
     assert float(contact.residual @ (trajectory[-1] - trajectory[0])) > 0  # r^T dq > 0: it yields
     assert largest_displacement(robot, trajectory) <= 0.04 + 0.002
     assert done_at is not None
+
+
+def test_a_twist_at_the_last_joint_turns_the_wrist_no_further_than_allowed(
+    robot: RobotModel,
+) -> None:
+    """A residual about joint 7 alone moves no control point (they are on its axis): the
+    capsules' surfaces bound the turn (it had turned 146 deg, until the timeout)."""
+    residual = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.05, 4.0])  # [N m]
+    contact = ContactPercept(residual=residual, detected=True, link="link_7")
+    reflex = Reflex(robot=robot, distance_m=0.05)
+    trajectory, done_at = run(robot, reflex, contact)
+    assert trajectory[-1][6] - trajectory[0][6] > np.radians(30.0)  # it gave way
+    assert largest_displacement(robot, trajectory) <= 0.05 + 0.002  # [m]
+    assert done_at is not None and done_at < reflex.timeout_s
 
 
 def test_with_no_contact_percept_it_only_holds(robot: RobotModel) -> None:
