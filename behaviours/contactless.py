@@ -87,6 +87,9 @@ class ContactlessCommand:
     name: str  # one of COMMANDS
     target_m: tuple[float, float, float] | None = None  # [m] point, place: on the table, in W
     direction: str = ""  # nudge: one of DIRECTIONS
+    #: taken: the hand's contact at the tool says so (it lets go on the way to the hand too);
+    #: else asked for (a voice "release", a gesture), which lets go only of an object offered
+    felt: bool = False
 
     def __post_init__(self) -> None:
         if self.name not in COMMANDS:
@@ -159,8 +162,10 @@ class Contactless:
         tool = np.asarray(percepts.tool_pose[:3, 3])
         name = command.name
         if name == "taken":
-            if self.awaiting_take:
+            if self.state is State.OFFERING or (command.felt and self.awaiting_take):
                 self._release(percepts.t, then=State.RETRACTING)
+            elif self.awaiting_take:  # asked while the tool is on its way: it would drop it
+                self.events.append("taken: the object is not at the hand yet, ignored")
             else:
                 self.events.append("taken: nothing offered, ignored")
             return

@@ -16,6 +16,8 @@
   if it had just begun (one that began in a mode that had no use for it is not forgotten).
 - In physical collaboration, hand guiding's `released` is contact_released.
 - In the reflex, the reflex's `done` is reflex_done.
+- Both say what the behaviour of the tick's mode did: once an event before them in the same tick
+  has changed the mode (a new collision starts the reflex again), the session drops them.
 - In collaboration, a person untracked for human_lost_s is human_lost.
 - A gesture made with a hand held out (point, handover, wave) while a hand is within
   reaching_m of the tool is the person reaching for the robot, not a command; so is one made
@@ -39,6 +41,8 @@ FloatArray = np.ndarray
 
 COLLABORATING = (Mode.CONTACTLESS, Mode.PHYSICAL)
 REACHING_GESTURES = ("point", "handover", "wave")  # made with a hand held out
+#: the events that report on the behaviour of the mode the tick began in
+BEHAVIOUR_EVENTS = ("contact_released", "reflex_done")
 #: [-] a contact located on the tool is there when a push at its point leaves at most this much
 #: of the residual unexplained (a bump elsewhere while the hand holds the tool leaves most)
 EXPLAINED = 0.3

@@ -105,7 +105,9 @@ TRANSITIONS: tuple[Transition, ...] = (
         event="contact_accidental", sources=(*_ACTIVE, Mode.STOPPED, Mode.REFLEX), dest=Mode.REFLEX
     ),
     Transition(event="reflex_done", sources=(Mode.REFLEX,), dest=Mode.STOPPED),
-    Transition(event="stop", sources=(*_ACTIVE, Mode.REFLEX), dest=Mode.STOPPED),
+    # not from a reflex: it ends in `stopped` anyway, and cut short it would leave the robot
+    # against what it hit
+    Transition(event="stop", sources=_ACTIVE, dest=Mode.STOPPED),
     Transition(event="resume", sources=(Mode.STOPPED,), dest=Mode.COEXISTENCE),
     Transition(event="resume", sources=(Mode.FAULT,), dest=Mode.COEXISTENCE, guard="sensors_ok"),
     Transition(

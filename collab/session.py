@@ -26,7 +26,7 @@ from behaviours.pick_and_place import PickAndPlace, Waypoint
 from behaviours.reflex import Reflex
 from collab.config import CollaborationConfig, SessionConfig, WaypointConfig, shipped_model
 from collab.contact_calibration import default_calibration_path, load_contact_calibration
-from collab.decisions import COLLABORATING, Decisions
+from collab.decisions import BEHAVIOUR_EVENTS, COLLABORATING, Decisions
 from collab.fusion import Command, Fusion, VoiceInput
 from collab.loggers import Logger, Loggers, NullLogger, Summary, TickRecord
 from collab.modes import Event, GuardConfig, Mode, ModeMachine
@@ -234,9 +234,15 @@ class Session:
             self._commands.append(
                 {"t": round(command.t, 3), "name": command.name, "inputs": list(command.inputs)}
             )
+        changes = len(self.machine.changes)
         for event in events:
-            if event.name == "taken":
-                self._contactless(ContactlessCommand(name="taken"), percepts, tick, event.source)
+            if event.name in BEHAVIOUR_EVENTS and len(self.machine.changes) > changes:
+                self.logger.log_text(
+                    t, tick, f"event {event.name} dropped: the mode changed before it this tick"
+                )  # the behaviour it reports on is gone (a new contact began another reflex)
+            elif event.name == "taken":
+                taken = ContactlessCommand(name="taken", felt=True)
+                self._contactless(taken, percepts, tick, event.source)
             else:
                 self._fire(event, percepts, tick)
         # the commands after the tick's other events, each read against the mode it meets
@@ -300,21 +306,29 @@ class Session:
         (the mode when its input happened) is asking the robot to stop: `stop`. None, and
         logged, when its input came before the mode last changed (a "resume" said during the
         reflex it would end, even when the reflex ends in this tick; a stop gesture made in
-        collaboration that a collision or human_lost ended meanwhile), unless it is `stop`."""
-        changes = self.machine.changes
-        mode = self.machine.mode
+        collaboration that a collision or human_lost ended meanwhile), unless it is `stop`. A
+        change between contactless and physical collaboration does not count: "stop
+        collaboration" said as the hand lets go of the tool still ends it."""
         name = command.name
         asked_in = self.machine.mode_at(command.input_t)
         if name == "stop_collaboration" and asked_in not in COLLABORATING:
             self.logger.log_text(t, tick, f"command {name} asked in {asked_in.value}: stop")
             name = "stop"
-        if name != "stop" and changes and command.input_t < changes[-1].t:
+        last = next(
+            (
+                change
+                for change in reversed(self.machine.changes)
+                if change.previous not in COLLABORATING or change.mode not in COLLABORATING
+            ),
+            None,
+        )
+        if name != "stop" and last is not None and command.input_t < last.t:
             self.logger.log_text(
                 t,
                 tick,
                 f"command {name} ({command.sources}) dropped: its input at "
-                f"{command.input_t:.2f} s came before the mode became {mode.value} at "
-                f"{changes[-1].t:.2f} s",
+                f"{command.input_t:.2f} s came before the mode became {last.mode.value} at "
+                f"{last.t:.2f} s",
             )
             return None
         data = {"inputs": "; ".join(command.inputs)}
@@ -324,10 +338,14 @@ class Session:
         refused = len(self.machine.refused)
         change = self.machine.fire(event, percepts)
         if change is None and not self.machine.handles(event.name):
+            mode = self.machine.mode
+            why = (
+                ": the reflex ends in stopped"
+                if mode is Mode.REFLEX and event.name == "stop"
+                else ""
+            )
             self.logger.log_text(
-                event.t,
-                tick,
-                f"event {event.name} ({event.source}) ignored in {self.machine.mode.value}",
+                event.t, tick, f"event {event.name} ({event.source}) ignored in {mode.value}{why}"
             )
         if change is not None:
             self.decisions.mode_changed(change.mode)

@@ -127,6 +127,27 @@ def test_the_handover_pose_follows_the_hand_until_offered(robot: RobotModel) -> 
     np.testing.assert_allclose(loop.tool, in_front_of((0.7, 0.2, 0.35)), atol=0.012)
 
 
+def test_a_release_asked_for_on_the_way_to_the_hand_is_ignored_a_felt_one_is_not(
+    robot: RobotModel,
+) -> None:
+    """A voice "release" (or a false accept of one) before the object is at the hand would drop
+    it; the hand's contact at the tool on the way is the person taking it."""
+    for felt in (False, True):
+        loop = Loop(robot)
+        loop.person = person((0.75, -0.1, 0.3))
+        loop.command("handover")
+        loop.run(0.8)
+        assert loop.behaviour.state is State.HANDING_OVER
+        loop.command("taken", felt=felt)
+        assert loop.behaviour.holding is not felt
+        if not felt:
+            assert loop.behaviour.events[-1] == "taken: the object is not at the hand yet, ignored"
+            loop.run(3.2)
+            assert loop.behaviour.state is State.OFFERING
+            loop.command("taken")
+            assert loop.behaviour.state is State.RELEASING and not loop.behaviour.holding
+
+
 def test_a_lowered_hand_is_not_followed_down_and_is_met_when_it_comes_up(
     robot: RobotModel,
 ) -> None:

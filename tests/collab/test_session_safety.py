@@ -9,7 +9,13 @@ from pathlib import Path
 
 import pytest
 
-from collab.config import ScriptedContactConfig, ScriptedEvent, SessionConfig, load_session_config
+from collab.config import (
+    ScriptedContactConfig,
+    ScriptedEvent,
+    SessionConfig,
+    VoiceConfig,
+    load_session_config,
+)
 from collab.loggers import NullLogger
 from collab.modes import ModeChange
 from collab.session import build_simulated_session
@@ -92,6 +98,28 @@ def test_a_contact_still_pushing_after_a_resume_is_not_forgotten() -> None:
     assert t_reflex - t_resume < 0.01  # [s]
 
 
+def test_stop_said_during_the_reflex_lets_it_give_way_first() -> None:
+    """ "stop now" said as the robot is bumped: the reflex is not cut short (it had been, 1.1 cm
+    from the contact instead of its 5 cm); it ends in stopped as always."""
+    base = load_session_config("accidental_bump")
+    config = dataclasses.replace(
+        base,
+        duration_s=6.0,
+        events=(),
+        speech=(UtteranceConfig(at_s=3.5, wav=str(VOICE / "stop_now.wav")),),
+    )
+    lines = run(config)
+    assert modes(lines) == ["coexistence -> reflex", "reflex -> stopped"]
+    [ignored] = [
+        t
+        for t, x in lines
+        if x == "event stop (voice) ignored in reflex: the reflex ends in stopped"
+    ]
+    [began] = [t for t, text in lines if text == "coexistence -> reflex"]
+    [stopped] = [t for t, text in lines if text == "reflex -> stopped"]
+    assert began < ignored < stopped and stopped - began > 0.5  # [s] the whole reflex
+
+
 def test_a_resume_said_before_the_robot_stopped_is_dropped() -> None:
     """ "resume" said during the reflex (its end of speech before reflex_done): dropped, logged."""
     base = load_session_config("accidental_bump")
@@ -114,14 +142,56 @@ def test_a_resume_issued_in_the_tick_the_reflex_ends_is_dropped() -> None:
         base,
         duration_s=6.0,
         events=(),
-        contacts=(dataclasses.replace(base.contacts[0], onset_s=4.011),),
-        speech=(UtteranceConfig(at_s=3.87, wav=str(VOICE / "resume.wav")),),
+        contacts=(dataclasses.replace(base.contacts[0], onset_s=3.996),),
+        speech=(UtteranceConfig(at_s=3.95, wav=str(VOICE / "resume.wav")),),
     )
     lines = run(config)
     assert modes(lines) == ["coexistence -> reflex", "reflex -> stopped"]
     stopped = next(t for t, text in lines if text == "reflex -> stopped")
     [(dropped, _)] = [(t, x) for t, x in lines if x.startswith("command resume (voice) dropped")]
     assert dropped == stopped  # the same tick
+
+
+def test_a_collision_in_the_tick_the_reflex_reports_done_gets_a_reflex_of_its_own() -> None:
+    """A second push whose onset is detected in the very tick reflex_done is due: the new
+    collision starts the reflex again, and the stale reflex_done does not end it at once (it
+    had: the robot then stopped against the push, never classified again)."""
+    base = load_session_config("accidental_bump")
+    second = push("link_4", 4.817, 0.6)
+    config = dataclasses.replace(
+        base, duration_s=6.0, events=(), contacts=(base.contacts[0], second)
+    )
+    lines = run(config)
+    assert modes(lines) == ["coexistence -> reflex", "reflex -> reflex", "reflex -> stopped"]
+    dropped = "event reflex_done dropped: the mode changed before it this tick"
+    [again] = [t for t, text in lines if text == "reflex -> reflex"]
+    [stopped] = [t for t, text in lines if text == "reflex -> stopped"]
+    assert (again, dropped) in lines  # the coincidence this test is about
+    assert stopped - again > 0.5  # [s] the second reflex ran its course
+
+
+def test_stop_collaboration_said_as_the_hand_lets_go_of_the_tool_ends_collaboration(
+    tmp_path: Path,
+) -> None:
+    """Said while guiding, its command due after contact_released (physical -> contactless):
+    that change is within collaboration, so the command is not stale. (A vocabulary where
+    "stop now" asks to end collaboration; the default has no voice stop_collaboration.)"""
+    vocabulary = tmp_path / "vocabulary.toml"
+    vocabulary.write_text(
+        '[intents]\nstop_collaboration = ["stop now"]\nresume = ["resume"]\n', encoding="utf-8"
+    )
+    base = load_session_config("hand_guiding")
+    config = dataclasses.replace(
+        base,
+        duration_s=9.0,
+        voice=VoiceConfig(vocabulary=str(vocabulary)),
+        speech=(UtteranceConfig(at_s=7.05, wav=str(VOICE / "stop_now.wav")),),
+    )
+    lines = run(config)
+    released = [t for t, text in lines if text == "physical -> contactless"]
+    [ended] = [t for t, text in lines if text == "contactless -> coexistence"]
+    assert released and ended > released[-1]  # its input (7.78 s) came before the release
+    assert not any("command stop_collaboration (voice) dropped" in x for _, x in lines)
 
 
 def stop_gesture(events: tuple[ScriptedEvent, ...] = ()) -> list[tuple[float, str]]:
