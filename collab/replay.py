@@ -110,7 +110,10 @@ def _replay(args: argparse.Namespace) -> int:
         label = f"replay {config.name} {config.duration_s:g} s"
         with stop_on_signals(session) as received:
             summary = session.run(progress=None if args.quiet else ProgressBar(label))
-        unreadable = getattr(session.source, "unreadable", [])  # the ReplaySource's
+        source = session.source  # the ReplaySource, perhaps inside the scripted faults'
+        while not hasattr(source, "unreadable") and hasattr(source, "inner"):
+            source = source.inner
+        unreadable = getattr(source, "unreadable", [])
         for reason in unreadable[:5]:
             print(f"collab: warning: a depth frame was unreadable, replayed as none: {reason}",
                   file=sys.stderr)  # fmt: skip

@@ -66,7 +66,13 @@ def shaded_view(camera: Camera, depth: FloatArray, labels: np.ndarray) -> np.nda
 def snapshot(scenario: str | None, at_s: float, out: Path) -> tuple[Path, Path]:
     from collab.session import build_simulated_session
 
-    config = load_session_config(scenario).with_overrides(duration_s=at_s)
+    config = load_session_config(scenario)
+    if at_s > config.duration_s:
+        raise CollabError(
+            f"--at {at_s:g} s is past the end of {config.name} ({config.duration_s:g} s): "
+            f"give a time within it"
+        )
+    config = config.with_overrides(duration_s=at_s)
     session = build_simulated_session(config)
     session.run()
     cell = session.cell

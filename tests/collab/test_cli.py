@@ -264,6 +264,8 @@ def test_outputs_of_the_other_commands_are_checked_first(
     (tmp_path / "file").write_text("")
     assert main(["snapshot", "--at", "1", "--out", str(tmp_path / "file")]) == 2
     assert "--out " in capsys.readouterr().err
+    assert main(["snapshot", "pick_and_place", "--at", "1000", "--out", str(tmp_path)]) == 2
+    assert "--at 1000 s is past the end of pick_and_place (20 s)" in capsys.readouterr().err
     assert main(["eval", "depth", "--plot", str(tmp_path / "no" / "e.svg")]) == 2
     assert "does not exist" in capsys.readouterr().err and not (tmp_path / "no").exists()
     assert main(["eval", "avoidance", "--tracks", str(tmp_path / "no.csv")]) == 2

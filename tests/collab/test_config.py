@@ -46,10 +46,14 @@ def test_an_out_of_range_value_says_the_range(tmp_path: Path) -> None:
 
 def test_waypoints_are_read_as_a_list_of_tables(tmp_path: Path) -> None:
     path = tmp_path / "s.toml"
-    path.write_text('[[task.waypoints]]\nname = "a"\nposition_m = [0.5, 0.0, 0.3]\ndwell_s = 1\n')
+    a = '[[task.waypoints]]\nname = "a"\nposition_m = [0.5, 0.0, 0.3]\ndwell_s = 1\n'
+    path.write_text(a + '[[task.waypoints]]\nname = "b"\nposition_m = [0.5, 0.2, 0.3]\n')
     config = load_session_config(str(path))
-    assert [w.name for w in config.task.waypoints] == ["a"]
+    assert [w.name for w in config.task.waypoints] == ["a", "b"]
     assert config.task.waypoints[0].dwell_s == 1.0
+    path.write_text(a)  # one waypoint had counted a cycle every tick
+    with pytest.raises(CollabError, match=r"task has 1 waypoint\(s\): it needs at least two"):
+        load_session_config(str(path))
 
 
 def test_an_unknown_scenario_name_lists_the_shipped_ones() -> None:

@@ -83,6 +83,26 @@ def test_recorded_depth_frames_replace_the_camera(tmp_path: Path) -> None:
     assert main(["replay", str(folder), "--quiet"]) == 0
 
 
+def test_an_unreadable_depth_frame_is_warned_about_with_faults_scripted_too(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The scripted faults wrap the replayed source: its unreadable frames are still said."""
+    scenario = tmp_path / "with_fault.toml"
+    text = scenario_path("coexistence").read_text(encoding="utf-8")
+    scenario.write_text(
+        text + '\n[[faults]]\nsensor = "skeleton"\nat_s = 1.5\nduration_s = 0.05\n',
+        encoding="utf-8",
+    )
+    folder = tmp_path / "rec"
+    argv = ["run", str(scenario), "--duration", "2", "--record", str(folder), "--record-depth"]
+    assert main([*argv, "--quiet"]) == 0
+    frame = sorted(folder.rglob("*.png"))[10]
+    frame.write_bytes(frame.read_bytes()[:100])  # truncated
+    capsys.readouterr()
+    main(["replay", str(folder), "--quiet"])
+    assert f"a depth frame was unreadable, replayed as none: {frame}" in capsys.readouterr().err
+
+
 def test_a_folder_that_is_no_recording_is_a_clear_error(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
