@@ -87,10 +87,8 @@ class TaskConfig:
         _check(0 < self.speed_m_s <= 1.0, "task speed_m_s must be in (0, 1] [m/s]")
         _check(self.slow_radius_m > 0, "task slow_radius_m must be > 0 [m]")
         _check(self.tolerance_m > 0, "task tolerance_m must be > 0 [m]")
-        _check(
-            len(self.waypoints) >= 2,
-            f"task has {len(self.waypoints)} waypoint(s): it needs at least two (it goes round them)",
-        )
+        n = len(self.waypoints)
+        _check(n >= 2, f"task has {n} waypoint(s): it needs at least two (it goes round them)")
 
 
 @dataclass(frozen=True, kw_only=True)
