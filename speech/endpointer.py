@@ -52,6 +52,7 @@ class Utterance:
     t_start: float  # [s] first voiced chunk
     t_end: float  # [s] end of the last voiced chunk
     t_cut: float  # [s] when the endpointer decided that the utterance was over
+    voiced_t: tuple[float, ...] = ()  # [s] start times of its voiced chunks
 
 
 def level_db(chunk: AudioChunk) -> float:
@@ -82,6 +83,7 @@ class Endpointer:
         self._t_start = 0.0
         self._t_last_voiced = 0.0
         self._voiced_s = 0.0
+        self._voiced_t: list[float] = []
         self._floor_db = self.config.floor_start_db
         self._powers: deque[float] = deque(maxlen=max(1, round(c.floor_window_s / CHUNK_S)))
         self._t_prev: float | None = None
@@ -105,6 +107,8 @@ class Endpointer:
                 self._t_start = self._pre[first].t
                 self._t_last_voiced = chunk.t_end
                 self._voiced_s = sum(self._window) * CHUNK_S
+                offset = len(self._pre) - len(self._window)
+                self._voiced_t = [self._pre[offset + i].t for i, v in enumerate(self._window) if v]
                 self._pre.clear()
                 self._window.clear()
             return None
@@ -113,6 +117,7 @@ class Endpointer:
         if voiced:
             self._t_last_voiced = chunk.t_end
             self._voiced_s += CHUNK_S
+            self._voiced_t.append(chunk.t)
         silent_s = chunk.t_end - self._t_last_voiced
         too_long = chunk.t_end - self._t_start >= c.max_utterance_s
         if silent_s >= c.hangover_s - 1e-9 or too_long:
@@ -141,6 +146,7 @@ class Endpointer:
             t_start=self._t_start,
             t_end=self._t_last_voiced,
             t_cut=t_cut,
+            voiced_t=tuple(self._voiced_t),
         )
 
     def _voiced(self, chunk: AudioChunk) -> bool:

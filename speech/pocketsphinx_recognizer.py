@@ -12,6 +12,7 @@ confidence is the share of the N-best list that agrees with the best path's inte
 from __future__ import annotations
 
 import itertools
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from speech.vocabulary import Vocabulary
 from speech.wav import SAMPLE_RATE_HZ
 
 _SEARCH = "commands"
+_FILLER = re.compile(r"^(<.*>|\[.*\])$")  # <s>, </s>, <sil>, [NOISE], [SPEECH]
 _NO_PROB = -536_870_912  # pocketsphinx's log(0)
 #: The cepstral mean that decoding starts from with the wheel's model: that of real speech (the
 #: 14 recordings of Debian's pocketsphinx-testdata, each decoded until the live mean settled,
@@ -120,20 +122,7 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         for path, what in ((hmm, "acoustic model"), (dictionary, "dictionary")):
             if not path.exists():
                 raise CollabError(f"pocketsphinx {what} {path} does not exist")
-        try:
-            self._decoder = pocketsphinx.Decoder(
-                hmm=str(hmm),
-                dict=str(dictionary),
-                lm=None,
-                loglevel="FATAL",  # its errors reach us as exceptions; the rest is noise
-                beam=c.beam,
-                pbeam=c.beam,
-                wbeam=c.word_beam,
-                topn=c.top_gaussians,
-            )
-        except RuntimeError as exc:
-            raise CollabError(f"pocketsphinx could not load {hmm} ({exc})") from None
-        self._add_pronunciations(vocabulary)
+        self._decoder = self._load(hmm, dictionary, vocabulary)
         missing = [w for w in vocabulary.words if self._decoder.lookup_word(w) is None]
         if missing:
             raise CollabError(
@@ -148,7 +137,16 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         if c.model_dir is None:  # another model has a cepstral mean of its own
             self._decoder.set_cmn(",".join(f"{x:g}" for x in SPEECH_CMN))
         self._rng = np.random.default_rng(c.seed)
+        self._frame_rate = float(self._decoder.config["frate"])  # [frames/s]
         self._tail = np.zeros(round(c.tail_silence_s * SAMPLE_RATE_HZ), dtype=np.int16)
+        # A second decoder for `decide_again`: decoding audio again in the first would move its
+        # cepstral mean (setting it back does not undo that), and so every later decision.
+        self._again: tuple[pocketsphinx.Decoder, np.random.Generator] | None = None
+        if self.heard_after:
+            again = self._load(hmm, dictionary, vocabulary)
+            again.add_jsgf_string(_SEARCH, grammar)
+            again.activate_search(_SEARCH)
+            self._again = (again, np.random.default_rng(c.seed + 1))
 
     def begin(self) -> None:
         self._decoder.start_utt()
@@ -160,11 +158,26 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         audio = np.clip(np.round(x), -32768, 32767).astype("<i2").tobytes()
         self._decoder.process_raw(audio, no_search=False, full_utt=False)
 
+    def decide_again(self, samples: np.ndarray) -> Decision:
+        """The decision by the second decoder, from the first one's cepstral mean: the first
+        one's state stays as it was."""
+        if self._again is None:
+            return self.decide(samples)
+        first = self._decoder, self._rng
+        self._again[0].set_cmn(self._decoder.get_cmn())
+        self._decoder, self._rng = self._again
+        try:
+            return self.decide(samples)
+        finally:
+            self._decoder, self._rng = first
+
     def finish(self) -> Decision:
         decoder = self._decoder
         if self._tail.size:
             self.feed(self._tail)
         decoder.end_utt()
+        words = [seg for seg in decoder.seg() or () if not _FILLER.match(seg.word)]
+        self.words_end_s = (words[-1].end_frame + 1) / self._frame_rate if words else None
         hyp = decoder.hyp()
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
         phrases = self.vocabulary.phrases
@@ -181,9 +194,27 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
             return Decision(intent=None, text=text, confidence=confidence)
         return Decision(intent=intent, text=text, confidence=confidence)
 
-    def _add_pronunciations(self, vocabulary: Vocabulary) -> None:
+    def _load(self, hmm: Path, dictionary: Path, vocabulary: Vocabulary) -> pocketsphinx.Decoder:
+        c = self.config
+        try:
+            decoder = pocketsphinx.Decoder(
+                hmm=str(hmm),
+                dict=str(dictionary),
+                lm=None,
+                loglevel="FATAL",  # its errors reach us as exceptions; the rest is noise
+                beam=c.beam,
+                pbeam=c.beam,
+                wbeam=c.word_beam,
+                topn=c.top_gaussians,
+            )
+        except RuntimeError as exc:
+            raise CollabError(f"pocketsphinx could not load {hmm} ({exc})") from None
+        self._add_pronunciations(decoder, vocabulary)
+        return decoder
+
+    @staticmethod
+    def _add_pronunciations(decoder: pocketsphinx.Decoder, vocabulary: Vocabulary) -> None:
         """Extra pronunciations: a new word, or an alternative "word(k)" of a known one."""
-        decoder = self._decoder
         for word, prons in vocabulary.pronunciations.items():
             for phones in prons:
                 name, k = word, 2

@@ -10,11 +10,18 @@ from typing import Protocol
 import numpy as np
 
 from perception.errors import CollabError
-from speech.audio import AudioChunk
+from speech.audio import CHUNK_S, AudioChunk
 from speech.endpointer import Endpointer, EndpointerConfig, Utterance
 from speech.vocabulary import Vocabulary
+from speech.wav import SAMPLE_RATE_HZ
 
 BACKENDS = ("pocketsphinx", "vosk")
+#: Intents listened for in speech that follows the decided phrase within one utterance (two
+#: commands less than the endpointer's hangover apart are one utterance): "hand over, stop now"
+#: must not lose the stop.
+HEARD_AFTER = ("stop",)
+#: [s] voiced audio after the decided words that is decoded again, for HEARD_AFTER
+AFTER_VOICED_S = 0.1
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -67,13 +74,20 @@ class UtteranceRecognizer(ABC):
     def __init__(self, vocabulary: Vocabulary, endpointer: EndpointerConfig | None) -> None:
         self.vocabulary = vocabulary
         self.endpointer = Endpointer(endpointer)
+        self.heard_after = tuple(i for i in HEARD_AFTER if i in vocabulary.intents)
+        #: [s] after `finish`: where the decided words end, from the utterance's first sample
+        #: (None: not known, or nothing but silence); a backend that knows sets it
+        self.words_end_s: float | None = None
         self._open = False
+        # an utterance whose audio after its words is still to be listened to, and where they end
+        self._after: tuple[Utterance, float] | None = None
 
     def accept(self, chunk: AudioChunk) -> list[VoiceEvent]:
-        return self._step(self.endpointer.accept(chunk))
+        return self._step(self.endpointer.accept(chunk), chunk.t_end)
 
     def flush(self) -> list[VoiceEvent]:
-        return self._step(self.endpointer.flush())
+        events = self._step(self.endpointer.flush(), None)
+        return events + self._heard_after(None)
 
     def decide(self, samples: np.ndarray) -> Decision:
         """The decision on one utterance's audio (16 kHz mono int16), without the endpointer."""
@@ -81,7 +95,8 @@ class UtteranceRecognizer(ABC):
         self.feed(samples)
         return self.finish()
 
-    def _step(self, utterance: Utterance | None) -> list[VoiceEvent]:
+    def _step(self, utterance: Utterance | None, now: float | None) -> list[VoiceEvent]:
+        out = self._heard_after(now)
         pending = self.endpointer.take_pending()
         if pending:
             if not self._open:
@@ -90,19 +105,59 @@ class UtteranceRecognizer(ABC):
             self.feed(np.concatenate([c.samples for c in pending]))
         if self._open and not self.endpointer.in_speech:
             self._open = False
+            self.words_end_s = None
             decision = self.finish()
             if utterance is not None:  # else the endpointer dropped it as too short
+                event = VoiceEvent(
+                    intent=decision.intent,
+                    text=decision.text,
+                    confidence=decision.confidence,
+                    t_start=utterance.t_start,
+                    t_end=utterance.t_end,
+                    t_event=utterance.t_cut,
+                )
+                out.append(event)
+                # listened to in the next step, so that this decision is not held up by it
+                words_end = self.words_end_s
+                if decision.intent not in self.heard_after and words_end is not None:
+                    self._after = (utterance, utterance.t0 + words_end)
+        return out
+
+    def _heard_after(self, now: float | None) -> list[VoiceEvent]:
+        """A HEARD_AFTER intent in the voiced audio after the words of the utterance last
+        decided: decoded again from where they end, and again after the words found there, up
+        to the first such intent."""
+        if self._after is None or not self.heard_after:
+            return []
+        utterance, after = self._after
+        self._after = None
+        while True:
+            voiced = [t for t in utterance.voiced_t if t >= after]
+            if len(voiced) * CHUNK_S < AFTER_VOICED_S - 1e-9:
+                return []
+            self.words_end_s = None
+            start = after
+            k = round((start - utterance.t0) * SAMPLE_RATE_HZ)
+            decision = self.decide_again(utterance.samples[k:])
+            if decision.intent in self.heard_after:
                 return [
                     VoiceEvent(
                         intent=decision.intent,
                         text=decision.text,
                         confidence=decision.confidence,
-                        t_start=utterance.t_start,
+                        t_start=voiced[0],
                         t_end=utterance.t_end,
-                        t_event=utterance.t_cut,
+                        t_event=utterance.t_cut if now is None else now,
                     )
                 ]
-        return []
+            if self.words_end_s is None or self.words_end_s < CHUNK_S:
+                return []
+            after = start + self.words_end_s
+
+    def decide_again(self, samples: np.ndarray) -> Decision:
+        """`decide` on audio already heard: a backend that adapts to what it hears (its
+        cepstral mean, say) keeps its state as if it had not heard it again."""
+        return self.decide(samples)
 
     @abstractmethod
     def begin(self) -> None:

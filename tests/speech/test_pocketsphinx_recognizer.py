@@ -98,6 +98,32 @@ def test_two_commands_in_one_stream_are_two_events(recognizer: PocketsphinxRecog
     assert events[0].t_event < events[1].t_start
 
 
+@pytest.mark.parametrize(
+    ("first", "intent"),
+    [("hand_over/flite-slt.wav", "handover"), ("resume/flite-rms.wav", "resume")],
+)
+def test_a_stop_said_right_after_another_command_is_not_lost(
+    recognizer: PocketsphinxRecognizer, first: str, intent: str
+) -> None:
+    """0.16 s apart, under the endpointer's 0.2 s hangover: one utterance. Its decision is the
+    first command; the voiced audio after its words is decoded again, and its stop heard."""
+    events = hear(recognizer, stream(first, "stop_now/flite-slt.wav", gap_s=0.16))
+    assert [e.intent for e in events] == [intent, "stop"]
+    first_event, stop = events
+    assert first_event.t_start < stop.t_start < stop.t_end == first_event.t_end
+
+
+def test_only_a_stop_is_listened_for_after_a_command(recognizer: PocketsphinxRecognizer) -> None:
+    """ "stop now, resume" in one utterance: the stop; a resume after it is not acted on."""
+    events = hear(recognizer, stream("stop_now/flite-slt.wav", "resume/flite-rms.wav", gap_s=0.16))
+    assert [e.intent for e in events] == ["stop"]
+
+
+def test_a_vocabulary_without_stop_listens_for_nothing_after_a_command() -> None:
+    vocabulary = vocabulary_from_dict({"intents": {"go": ["go"], "halt": ["halt"]}})
+    assert PocketsphinxRecognizer(vocabulary).heard_after == ()
+
+
 def test_the_garbage_holds_no_command_and_no_homophone(recognizer: PocketsphinxRecognizer) -> None:
     garbage = set(recognizer.garbage)
     assert {"go", "stock", "step"} <= garbage  # a frequent word and near misses
