@@ -67,6 +67,7 @@ def _add_run(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _run(args: argparse.Namespace) -> int:
+    from collab.loggers import logger_name
     from collab.progress import ProgressBar
     from collab.session import build_simulated_session
     from collab.stopping import exit_code, stop_on_signals
@@ -83,7 +84,8 @@ def _run(args: argparse.Namespace) -> int:
     progress = None if args.quiet else ProgressBar(f"{config.name} {config.duration_s:g} s")
     with stop_on_signals(session) as received:
         summary = session.run(progress=progress)
-    report(args, config.name, summary.to_json_dict())
+    dropped = [logger_name(each) for each in session.logger.dropped]
+    report(args, config.name, summary.to_json_dict(), dropped)
     if received:
         print(
             f"collab: stopped by {received[0].name} at {summary.sim_time_s:.3f} s", file=sys.stderr

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -85,8 +87,11 @@ def open_loggers(args: argparse.Namespace, config: SessionConfig) -> Logger | No
     return loggers[0] if len(loggers) == 1 else Loggers(*loggers)
 
 
-def report(args: argparse.Namespace, name: str, data: dict[str, Any]) -> None:
-    """Write the summary where asked and print the run's line."""
+def report(
+    args: argparse.Namespace, name: str, data: dict[str, Any], dropped: Sequence[str] = ()
+) -> None:
+    """Write the summary where asked and print the run's line; `dropped`: the loggers dropped
+    during the run, whose outputs stop where they failed."""
     if args.summary is not None:
         args.summary.write_text(json.dumps(data, indent=2) + "\n")
     modes = " -> ".join(f"{m['mode']}@{m['t']:.2f}s" for m in data["modes"])
@@ -95,7 +100,17 @@ def report(args: argparse.Namespace, name: str, data: dict[str, Any]) -> None:
         f"(real-time factor {data['real_time_factor']:.1f}), {data['ticks']} ticks, "
         f"{data['task_cycles']} task cycles; modes: {modes}"
     )
+    incomplete = "incomplete: its logger was dropped during the run (the summary's faults)"
     if args.save is not None:
-        print(f"rerun file: {args.save} (review it with: collab review {args.save})")
+        if "RerunLogger" in dropped:
+            print(f"collab: warning: rerun file {args.save} is {incomplete}", file=sys.stderr)
+        else:
+            print(f"rerun file: {args.save} (review it with: collab review {args.save})")
     if args.record is not None:
-        print(f"recording: {args.record} (replay it with: collab replay {args.record})")
+        if "SessionRecorder" in dropped:
+            print(
+                f"collab: warning: recording {args.record} is {incomplete}; it cannot be replayed",
+                file=sys.stderr,
+            )
+        else:
+            print(f"recording: {args.record} (replay it with: collab replay {args.record})")

@@ -96,6 +96,13 @@ def _replay(args: argparse.Namespace) -> int:
     for warning in recording.warnings:
         print(f"collab: warning: {warning}", file=sys.stderr)  # each names its file
     config = replay_config(recording)
+    full = [f for f in config.faults if f.sensor == "logger"]
+    if full:  # the recording's own recorder was dropped then (every logger fails at once)
+        raise CollabError(
+            f"{args.directory}: its scenario scripts a logger fault at {full[0].at_s:g} s, which "
+            "dropped the recorder: the recording is incomplete, and a replay's recorder would be "
+            "dropped at the same time, leaving nothing to compare; it cannot be replayed"
+        )
     with tempfile.TemporaryDirectory(prefix="collab-replay-") as scratch:
         if args.record is None:  # the replay's own timeline, to compare
             args = argparse.Namespace(**{**vars(args), "record": Path(scratch) / "replay"})

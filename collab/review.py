@@ -156,7 +156,8 @@ def build_timeline(recording: Recording, *, path: str) -> Timeline:
     if not recording.lines:
         raise CollabError(
             f"{path} has no `events` log: expected a recording from `collab run --save`, whose "
-            "`events` entity (a TextLog) holds the mode transitions, contacts and task events"
+            "`events` entity (a TextLog) holds the mode transitions, contacts and task events "
+            "(or one whose Rerun logger was dropped, a full disk say, before it wrote them)"
         )
     entries = tuple(
         Entry(t=line.t, tick=line.tick, level=line.level, kind=kind_of(line.text), text=line.text)

@@ -194,11 +194,10 @@ class Session:
             self.perception.gestures = []
             self.watchdogs.failed("perception", t, f"perception: raised {_text(exc)}")
         voices = self._listen(observation, t)
-        for failure in self.logger.take():
-            self.watchdogs.failed(
-                "logger", t, f"logger: {failure.logger} dropped, {failure.call} raised "
-                f"{failure.error}", latched=True,
-            )  # fmt: skip
+        failures = self.logger.take()
+        if failures:  # one cause naming them all (a full disk fails every logger at once)
+            dropped = "; ".join(f"{f.logger} dropped, {f.call} raised {f.error}" for f in failures)
+            self.watchdogs.failed("logger", t, f"logger: {dropped}", latched=True)
         events = self._watch(tick, t)
         reference = self.safety.reference
         percepts = Percepts(

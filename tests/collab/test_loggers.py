@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import errno
+import json
 from pathlib import Path
 
 import pytest
@@ -109,3 +110,29 @@ def test_spawn_opens_the_viewer_for_the_session_recording(
     [call] = spawned
     assert call["recording"] is logger.rec and call["connect"] is False
     assert is_recording_enabled(logger.rec)  # what rr.spawn checks
+
+
+def test_a_run_whose_loggers_a_full_disk_dropped_says_its_outputs_are_incomplete(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A scripted logger fault drops every logger at once: the run's line says the recording
+    and the .rrd are incomplete (not "replay it with"), the fault names both loggers, and a
+    replay is refused up front (its own recorder would be dropped the same way)."""
+    from collab.cli import main
+
+    scenario = tmp_path / "full.toml"
+    scenario.write_text(
+        'duration_s = 2.0\n[[faults]]\nsensor = "logger"\nkind = "full"\nat_s = 1.0\n'
+        "duration_s = 0.5\n",
+        encoding="utf-8",
+    )
+    record, save, summary = tmp_path / "rec", tmp_path / "s.rrd", tmp_path / "s.json"
+    argv = ["run", str(scenario), "--record", str(record), "--save", str(save), "--quiet"]
+    assert main([*argv, "--summary", str(summary)]) == 0
+    out, err = capsys.readouterr()
+    assert "replay it with" not in out and "review it with" not in out
+    assert f"recording {record} is incomplete" in err and f"rerun file {save} is incomplete" in err
+    [fault] = json.loads(summary.read_text())["faults"]
+    assert "RerunLogger dropped" in fault["cause"] and "SessionRecorder dropped" in fault["cause"]
+    assert main(["replay", str(record), "--quiet"]) == 2
+    assert "scripts a logger fault at 1 s, which dropped the recorder" in capsys.readouterr().err
