@@ -161,7 +161,8 @@ BAD_SCENARIOS = {
         "calibration.toml: format = 2 is not supported",
     ),
     "unreachable_waypoint": (
-        "[[task.waypoints]]\nname = 'far'\nposition_m = [5.0, 5.0, 5.0]",
+        "[[task.waypoints]]\nname = 'far'\nposition_m = [5.0, 5.0, 5.0]\n"
+        "[[task.waypoints]]\nname = 'near'\nposition_m = [0.5, 0.0, 0.3]",
         r"task waypoint far at \(5.0, 5.0, 5.0\) m is 8.66 m from the robot's first joint; "
         r"the arm reaches 1.28 m at most",
     ),
