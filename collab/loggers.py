@@ -41,6 +41,9 @@ class TickRecord:
     mode: Mode
     truth: GroundTruth | None = None  # the simulator's ground truth, when the source has one
     depth: DepthPercept | None = None  # the depth percept made at this tick, if a frame came
+    #: what the sensors delivered before the simulator's scripted faults (None: no faults, or
+    #: not simulated): what a recording keeps, since a replay applies the faults again
+    sensed: Observation | None = None
 
 
 @dataclass(kw_only=True)

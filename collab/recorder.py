@@ -1,7 +1,8 @@
 """Recording a session as it runs (`collab run --record DIR`): a logger that writes the format.
 
 Each tick's sensor streams go to the recording (the tracker's skeletons, the microphone's
-chunks, and the depth frames when asked), and everything the session decides and perceives to
+chunks, and the depth frames when asked; under scripted faults as the sensors delivered them
+before the faults, which a replay applies again), and everything the session decides and perceives to
 its timeline (mode changes with their causes, gestures, utterances, fused commands, contacts,
 faults), the same lines the Rerun log shows. What the scenario scripted (utterances, gestures,
 pushes, sensor faults, events) goes to events.csv as ground truth. docs/recording-format.md.
@@ -77,7 +78,9 @@ class SessionRecorder:
 
     def log_tick(self, record: TickRecord) -> None:
         writer = self._writer()
-        observation = record.observation
+        # under scripted faults the sensors' own data (the replay corrupts it again), else what
+        # perception saw
+        observation = record.observation if record.sensed is None else record.sensed
         if observation.skeleton is not None:
             writer.skeleton(record.tick, observation.skeleton)
         for chunk in observation.audio:

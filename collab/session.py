@@ -285,6 +285,7 @@ class Session:
                 depth=self.perception.depth
                 if self.perception.depth is not previous_depth
                 else None,
+                sensed=getattr(self.source, "clean", None),  # under scripted faults
             )
         )
 

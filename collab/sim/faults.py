@@ -115,6 +115,9 @@ class FaultySource:
 
     def __init__(self, inner: Source, faults: Sequence[ScriptedFaultConfig]) -> None:
         self.inner = inner
+        #: the last read's observation before the faults: what a recording keeps, so that a
+        #: replay, which applies the same faults again, meets what this session met
+        self.clean: Observation | None = None
         self.robot = Windows(faults, "robot")
         self.audio = Windows(faults, "audio")
         self.clock = Windows(faults, "clock")
@@ -122,7 +125,8 @@ class FaultySource:
         self.skeleton = _Stream(Windows(faults, "skeleton"))
 
     def read(self, tick: int, t: float) -> Observation:
-        observation = self.inner.read(tick, t)
+        self.clean = None
+        observation = self.clean = self.inner.read(tick, t)
         robot = self.robot.active(t)
         if robot is not None and robot.kind == "raises":
             raise ConnectionError("no answer from the robot's controller (scripted fault)")

@@ -103,6 +103,28 @@ def test_an_unreadable_depth_frame_is_warned_about_with_faults_scripted_too(
     assert f"a depth frame was unreadable, replayed as none: {frame}" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    ("sensor", "kind", "flags"),
+    [("skeleton", "nan", ()), ("skeleton", "repeat", ()), ("depth", "shape", ("--record-depth",))],
+)
+def test_a_session_with_corrupted_inputs_replays_to_its_timeline(
+    tmp_path: Path, sensor: str, kind: str, flags: tuple[str, ...]
+) -> None:
+    """The recording keeps the sensors' data before the scripted faults and the replay corrupts
+    it again: the checks refuse the same frames, at the same tick, for the same cause (the
+    refused frames had been missing, and the replay's fault came later, as a silence)."""
+    scenario = tmp_path / "corrupt.toml"
+    text = scenario_path("coexistence").read_text(encoding="utf-8")
+    fault = f'\n[[faults]]\nsensor = "{sensor}"\nkind = "{kind}"\nat_s = 1.0\nduration_s = 0.5\n'
+    scenario.write_text(text + fault, encoding="utf-8")
+    folder = tmp_path / "rec"
+    argv = ["run", str(scenario), "--duration", "2.5", "--record", str(folder), *flags]
+    assert main([*argv, "--quiet"]) == 0
+    recorded = load_timeline(folder / "timeline.csv")
+    assert any(e.kind == "fault" and "refused" in e.text for e in recorded)
+    assert main(["replay", str(folder), "--quiet"]) == 0  # 1: the timelines differ
+
+
 def test_a_folder_that_is_no_recording_is_a_clear_error(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
