@@ -2,10 +2,11 @@
 
 Each tick's sensor streams go to the recording (the tracker's skeletons, the microphone's
 chunks, and the depth frames when asked; under scripted faults as the sensors delivered them
-before the faults, which a replay applies again), and everything the session decides and perceives to
-its timeline (mode changes with their causes, gestures, utterances, fused commands, contacts,
-faults), the same lines the Rerun log shows. What the scenario scripted (utterances, gestures,
-pushes, sensor faults, events) goes to events.csv as ground truth. docs/recording-format.md.
+before the faults, which a replay applies again), and everything the session decides and
+perceives to its timeline (mode changes with their causes, gestures, utterances, fused
+commands, contacts, faults), the same lines the Rerun log shows. What the scenario scripted
+(utterances, gestures, pushes, sensor faults, events) goes to events.csv as ground truth.
+docs/recording-format.md.
 """
 
 from __future__ import annotations
