@@ -146,4 +146,9 @@ def _replay(args: argparse.Namespace) -> int:
     print(f"timeline differs from the recording's in {len(differences)} entries; the first:")
     for difference in differences[:5]:
         print(f"  recorded: {difference.expected}\n  replayed: {difference.actual}")
+    made = " ".join(str(recording.info.get(k, "")) for k in ("software", "created")).strip()
+    print(
+        f"(recorded by {made or 'an unknown version'}: a change to the simulation, perception "
+        "or the decisions since then also makes a replay differ)"
+    )
     return 1

@@ -51,7 +51,9 @@ def test_replaying_twice_gives_the_same_timeline(replayed: list[Path]) -> None:
     assert first == second and compare_timelines(first, second) == []
 
 
-def test_the_replay_perceives_the_recorded_skeletons(recorded: Path, tmp_path: Path) -> None:
+def test_the_replay_perceives_the_recorded_skeletons(
+    recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """With the recording's skeleton stream cut after 3 s, nobody is seen making the start
     gesture: the replay's timeline differs (and says so), though the simulated person in the
     cell still makes it."""
@@ -66,6 +68,7 @@ def test_the_replay_perceives_the_recorded_skeletons(recorded: Path, tmp_path: P
     (cut / "skeleton.csv").write_text("\n".join(rows[:keep]) + "\n")
     (cut / "summary.json").unlink()  # a cut recording is an incomplete one
     assert main(["replay", str(cut), "--quiet", "--record", str(tmp_path / "again")]) == 1
+    assert "(recorded by collab 0." in capsys.readouterr().out  # which version made it
     modes = [e.text for e in load_timeline(tmp_path / "again" / "timeline.csv") if e.kind == "mode"]
     assert not any("contactless" in text for text in modes)
 
