@@ -10,7 +10,9 @@
 - A command waits `conflict_window_s` before it is issued, so that the other modality can agree
   or disagree; `stop`, the safest, is issued at once. When the two modalities propose different
   commands within the window the safer wins (SAFETY, safest first) and the other is dropped;
-  when they propose the same, one command is issued with both as its inputs.
+  when they propose the same, one command is issued with both as its inputs. A `stop` also
+  drops the commands of its own modality still waiting whose input came before it ("resume,
+  stop now" said to a stopped robot is no resume).
 - Every issued command carries the inputs it came from; every decision is a line in `notes`.
 Pure and deterministic: times are the inputs' own, `update(t)` issues what is due at t.
 """
@@ -210,8 +212,16 @@ class Fusion:
     # --- helpers -------------------------------------------------------------------------------
 
     def _offer(self, candidate: _Candidate) -> None:
-        """Settle agreement and conflict with what the other modality said within the window."""
+        """Settle agreement and conflict with what the other modality said within the window;
+        a stop takes back what is still waiting from before it."""
         window = self.config.conflict_window_s
+        if candidate.name in IMMEDIATE:  # (the other modality's: a conflict, below)
+            same = [c for c in self._pending if c.modality == candidate.modality]
+            for before in [c for c in same if c.t <= candidate.t]:
+                self._pending.remove(before)
+                self.notes.append(
+                    f"fusion: {before.label} ({before.name}) dropped: {candidate.label} came after"
+                )
         others = [
             c
             for c in self._pending + [c for c, _ in self._issued]

@@ -90,6 +90,20 @@ def test_voice_stop_beats_a_handover_gesture_at_once() -> None:
     assert "gesture handover" in note and 'voice "stop"' in note and "stop wins" in note
 
 
+@pytest.mark.parametrize(("resume_t", "issued"), [(1.0, ["stop"]), (0.8, ["stop"]),
+                                                  (1.2, ["stop", "resume"])])  # fmt: skip
+def test_a_stop_takes_back_a_command_of_the_same_modality_said_before_it(
+    resume_t: float, issued: list[str]
+) -> None:
+    """ "resume, stop now" (one utterance: both end together; or two, 0.2 s apart): the stop,
+    and no resume once the window is over. A resume said after the stop is the person's."""
+    fusion = Fusion()
+    fusion.voice(said("resume", "resume", resume_t))
+    fusion.voice(said("stop", "stop now", 1.0))
+    assert [c.name for c in run(fusion, 3.0)] == issued
+    assert any("resume" in n and "dropped" in n for n in fusion.notes) is (resume_t <= 1.0)
+
+
 @pytest.mark.parametrize("voice_first", [True, False])
 def test_the_safer_of_two_disagreeing_commands_wins_whichever_comes_first(
     voice_first: bool,

@@ -120,6 +120,31 @@ def test_stop_said_during_the_reflex_lets_it_give_way_first() -> None:
     assert began < ignored < stopped and stopped - began > 0.5  # [s] the whole reflex
 
 
+def test_resume_stop_now_said_in_one_breath_to_a_stopped_robot_leaves_it_stopped(
+    tmp_path: Path,
+) -> None:
+    """0.16 s apart, one utterance: both are heard, and the stop takes back the resume still
+    waiting out fusion's window (it had been issued 0.2 s later, the robot back at work)."""
+    import numpy as np
+
+    from speech.wav import read_wav, write_wav
+
+    gap = np.zeros(round(0.16 * 16000), dtype=np.int16)
+    both = np.concatenate([read_wav(VOICE / "resume.wav"), gap, read_wav(VOICE / "stop_now.wav")])
+    write_wav(tmp_path / "resume_stop_now.wav", both)
+    base = load_session_config("accidental_bump")
+    config = dataclasses.replace(
+        base,
+        duration_s=4.0,
+        events=(ScriptedEvent(t_s=1.0, event="stop"),),
+        contacts=(),
+        speech=(UtteranceConfig(at_s=2.0, wav=str(tmp_path / "resume_stop_now.wav")),),
+    )
+    lines = run(config)
+    assert modes(lines) == ["coexistence -> stopped"]
+    assert any('(resume) dropped: voice "stop now"' in text for _, text in lines)
+
+
 def test_a_resume_said_before_the_robot_stopped_is_dropped() -> None:
     """ "resume" said during the reflex (its end of speech before reflex_done): dropped, logged."""
     base = load_session_config("accidental_bump")
