@@ -37,6 +37,8 @@ class EndpointerConfig:
         for name in ("hangover_s", "pre_roll_s", "min_speech_s", "max_utterance_s"):
             if getattr(self, name) < 0:
                 raise CollabError(f"endpointer {name} must be >= 0 [s]")
+        if self.pre_roll_s < self.start_window_s:  # the onset is found within the pre-roll
+            raise CollabError("endpointer pre_roll_s must be >= start_window_s [s]")
         if self.max_utterance_s <= self.hangover_s:
             raise CollabError("endpointer max_utterance_s must exceed hangover_s [s]")
         if not 0 < self.floor_window_s <= 2.0:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,14 @@ BACKENDS = ("pocketsphinx", "vosk")
 HEARD_AFTER = ("stop",)
 #: [s] voiced audio after the decided words that is decoded again, for HEARD_AFTER
 AFTER_VOICED_S = 0.1
+#: [s] of audio decoded again in one pass (a stop phrase is under a second), and [passes] the
+#: most after one utterance: each pass in a later chunk, so that no chunk's work grows with the
+#: length of what was said (an utterance runs up to 5 s)
+AFTER_WINDOW_S = 1.5
+AFTER_PASSES = 20
+#: [s] an unvoiced gap this long inside an utterance may be between two words: a pass starts
+#: after it too (the decision's words may cover both: "bed, stop now" heard as "move down")
+AFTER_GAP_S = 0.1
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,15 +88,17 @@ class UtteranceRecognizer(ABC):
         #: (None: not known, or nothing but silence); a backend that knows sets it
         self.words_end_s: float | None = None
         self._open = False
-        # an utterance whose audio after its words is still to be listened to, and where they end
-        self._after: tuple[Utterance, float] | None = None
+        # an utterance whose audio is still to be listened to, and where the passes start
+        self._after: tuple[Utterance, list[float]] | None = None
 
     def accept(self, chunk: AudioChunk) -> list[VoiceEvent]:
         return self._step(self.endpointer.accept(chunk), chunk.t_end)
 
     def flush(self) -> list[VoiceEvent]:
         events = self._step(self.endpointer.flush(), None)
-        return events + self._heard_after(None)
+        while self._after is not None:  # the end of the stream: every pass left, now
+            events += self._heard_after(None)
+        return events
 
     def decide(self, samples: np.ndarray) -> Decision:
         """The decision on one utterance's audio (16 kHz mono int16), without the endpointer."""
@@ -117,42 +128,37 @@ class UtteranceRecognizer(ABC):
                     t_event=utterance.t_cut,
                 )
                 out.append(event)
-                # listened to in the next step, so that this decision is not held up by it
-                words_end = self.words_end_s
-                if decision.intent not in self.heard_after and words_end is not None:
-                    self._after = (utterance, utterance.t0 + words_end)
+                # listened to in the next steps, so that this decision is not held up by it
+                if self.heard_after and decision.intent not in self.heard_after:
+                    starts = _pass_starts(utterance, self.words_end_s)
+                    self._after = (utterance, starts) if starts else None
         return out
 
     def _heard_after(self, now: float | None) -> list[VoiceEvent]:
-        """A HEARD_AFTER intent in the voiced audio after the words of the utterance last
-        decided: decoded again from where they end, and again after the words found there, up
-        to the first such intent."""
-        if self._after is None or not self.heard_after:
+        """One pass over the utterance last decided: up to AFTER_WINDOW_S of its audio decoded
+        again from the next start (where its words end, then after each gap in its voice);
+        the HEARD_AFTER intent it finds, or nothing and the next pass in the next step."""
+        if self._after is None:
             return []
-        utterance, after = self._after
+        utterance, starts = self._after
+        start = starts.pop(0)
+        self._after = (utterance, starts) if starts else None
+        k = round((start - utterance.t0) * SAMPLE_RATE_HZ)
+        window = utterance.samples[k : k + round(AFTER_WINDOW_S * SAMPLE_RATE_HZ)]
+        decision = self.decide_again(window)
+        if decision.intent not in self.heard_after:
+            return []
         self._after = None
-        while True:
-            voiced = [t for t in utterance.voiced_t if t >= after]
-            if len(voiced) * CHUNK_S < AFTER_VOICED_S - 1e-9:
-                return []
-            self.words_end_s = None
-            start = after
-            k = round((start - utterance.t0) * SAMPLE_RATE_HZ)
-            decision = self.decide_again(utterance.samples[k:])
-            if decision.intent in self.heard_after:
-                return [
-                    VoiceEvent(
-                        intent=decision.intent,
-                        text=decision.text,
-                        confidence=decision.confidence,
-                        t_start=voiced[0],
-                        t_end=utterance.t_end,
-                        t_event=utterance.t_cut if now is None else now,
-                    )
-                ]
-            if self.words_end_s is None or self.words_end_s < CHUNK_S:
-                return []
-            after = start + self.words_end_s
+        return [
+            VoiceEvent(
+                intent=decision.intent,
+                text=decision.text,
+                confidence=decision.confidence,
+                t_start=next(t for t in utterance.voiced_t if t >= start),
+                t_end=utterance.t_end,
+                t_event=utterance.t_cut if now is None else now,
+            )
+        ]
 
     def decide_again(self, samples: np.ndarray) -> Decision:
         """`decide` on audio already heard: a backend that adapts to what it hears (its
@@ -170,6 +176,22 @@ class UtteranceRecognizer(ABC):
     @abstractmethod
     def finish(self) -> Decision:
         """The utterance is over: the decision on it."""
+
+
+def _pass_starts(utterance: Utterance, words_end_s: float | None) -> list[float]:
+    """[s] where to listen again in an utterance: where its decided words end, and after each
+    unvoiced gap of AFTER_GAP_S within it; each with AFTER_VOICED_S of voice after it."""
+    voiced = utterance.voiced_t
+    gap = AFTER_GAP_S - 1e-9
+    starts = {t for previous, t in itertools.pairwise(voiced) if t - previous - CHUNK_S >= gap}
+    if words_end_s is not None:
+        starts.add(utterance.t0 + words_end_s)
+    kept = [
+        t
+        for t in sorted(starts)
+        if sum(1 for v in voiced if v >= t - 1e-9) * CHUNK_S >= AFTER_VOICED_S - 1e-9
+    ]
+    return kept[:AFTER_PASSES]
 
 
 def make_recognizer(

@@ -80,6 +80,8 @@ def test_the_level_is_in_dbfs() -> None:
 def test_bad_settings_are_refused() -> None:
     with pytest.raises(CollabError, match="aggressiveness 5: valid: 0-3"):
         EndpointerConfig(aggressiveness=5)
+    with pytest.raises(CollabError, match="pre_roll_s must be >= start_window_s"):
+        EndpointerConfig(pre_roll_s=0.0)  # had raised an IndexError at the first utterance
     with pytest.raises(CollabError, match="max_utterance_s must exceed hangover_s"):
         EndpointerConfig(max_utterance_s=0.1)
     with pytest.raises(CollabError, match=r"floor_window_s must be in \(0, 2\]"):

@@ -98,25 +98,44 @@ def test_two_commands_in_one_stream_are_two_events(recognizer: PocketsphinxRecog
     assert events[0].t_event < events[1].t_start
 
 
+def spoken(*clips: tuple[str, float]) -> np.ndarray:
+    """Clips, each followed by its gap [s] of room tone."""
+    rng = np.random.default_rng(0)
+    parts = [rng.normal(0, 10, 8000)]
+    for clip, gap_s in clips:
+        parts += [read_wav(CORPUS / clip).astype(np.float64), rng.normal(0, 10, int(gap_s * 16000))]
+    return np.clip(np.round(np.concatenate(parts)), -32768, 32767).astype(np.int16)
+
+
+WARM_UP = ("follow_me/flite-rms.wav", 0.8)  # a first utterance: the cepstral mean of this voice
+
+
 @pytest.mark.parametrize(
     ("first", "intent"),
-    [("hand_over/flite-slt.wav", "handover"), ("resume/flite-rms.wav", "resume")],
+    [
+        ("hand_over/flite-slt.wav", "handover"),
+        ("resume/flite-rms.wav", "resume"),
+        ("bed/flite-slt.wav", None),  # rejected, as "bets" with the stop: after the gap
+    ],
 )
-def test_a_stop_said_right_after_another_command_is_not_lost(
-    recognizer: PocketsphinxRecognizer, first: str, intent: str
-) -> None:
-    """0.16 s apart, under the endpointer's 0.2 s hangover: one utterance. Its decision is the
-    first command; the voiced audio after its words is decoded again, and its stop heard."""
-    events = hear(recognizer, stream(first, "stop_now/flite-slt.wav", gap_s=0.16))
-    assert [e.intent for e in events] == [intent, "stop"]
-    first_event, stop = events
+def test_a_stop_said_right_after_another_phrase_is_not_lost(first: str, intent: str | None) -> None:
+    """0.16 s apart, under the endpointer's 0.2 s hangover: one utterance, decided as one
+    phrase; its audio is decoded again after the decided words and after each gap in the voice,
+    and the stop is heard."""
+    recognizer = PocketsphinxRecognizer(load_vocabulary())
+    events = hear(recognizer, spoken(WARM_UP, (first, 0.16), ("stop_now/flite-slt.wav", 0.8)))
+    assert events[0].intent == "follow"
+    assert events[-1].intent == "stop" and len(events) == 3
+    first_event, stop = events[1:]
+    assert first_event.intent == intent
     assert first_event.t_start < stop.t_start < stop.t_end == first_event.t_end
 
 
-def test_only_a_stop_is_listened_for_after_a_command(recognizer: PocketsphinxRecognizer) -> None:
+def test_only_a_stop_is_listened_for_after_a_command() -> None:
     """ "stop now, resume" in one utterance: the stop; a resume after it is not acted on."""
-    events = hear(recognizer, stream("stop_now/flite-slt.wav", "resume/flite-rms.wav", gap_s=0.16))
-    assert [e.intent for e in events] == ["stop"]
+    recognizer = PocketsphinxRecognizer(load_vocabulary())
+    clips = spoken(WARM_UP, ("stop_now/flite-slt.wav", 0.16), ("resume/flite-rms.wav", 0.8))
+    assert [e.intent for e in hear(recognizer, clips)] == ["follow", "stop"]
 
 
 def test_a_vocabulary_without_stop_listens_for_nothing_after_a_command() -> None:
