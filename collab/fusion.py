@@ -76,6 +76,10 @@ SAFETY: tuple[str, ...] = (
     "start_collaboration",
 )
 IMMEDIATE = ("stop",)
+#: [s] a point that was no command is a deictic command's target only once this long has
+#: passed after the speech, the nearest in time then (a hand reaching, or held low, reads as
+#: pointing too: one from before had taken the place of the point the person made after)
+IGNORED_POINT_WAIT_S = 1.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -122,6 +126,7 @@ class _Candidate:
     label: str
     data: dict[str, Any]
     deictic: bool = False
+    weak: bool = False  # a point that was no command: a target only from near in time
 
 
 def _rank(name: str) -> int:
@@ -161,14 +166,15 @@ class Fusion:
         self._offer(candidate)
 
     def pointed(self, event: GestureEvent) -> None:
-        """A pointing gesture that is no command: only a target for "put it there" or "go there"."""
+        """A pointing gesture that is no command: only a target for "put it there" or "go there"
+        (IGNORED_POINT_WAIT_S after the speech, the nearest in time)."""
         if "target_m" not in event.params:
             return
         target = tuple(float(v) for v in event.params["target_m"])
         label = f"gesture point at {event.t:.2f} s"
         self._points.append(
             _Candidate(name="point", modality="gesture", t=event.t, label=label,
-                       data={"target_m": target})
+                       data={"target_m": target}, weak=True)
         )  # fmt: skip
 
     def voice(self, event: VoiceInput) -> None:
@@ -205,7 +211,10 @@ class Fusion:
                 self._pending.remove(candidate)
                 out.append(self._issue(candidate, t))
         horizon = t - max(cfg.conflict_window_s, cfg.deictic_window_s)
-        self._points = [p for p in self._points if p.t >= horizon]
+        # a point is kept as long as speech it may bind to can wait: up to the window after it
+        # (the speech), and the window after that (the speech's wait for a point)
+        kept = t - 2.0 * cfg.deictic_window_s - IGNORED_POINT_WAIT_S
+        self._points = [p for p in self._points if p.t >= kept]
         self._issued = [(c, k) for c, k in self._issued if c.t >= horizon]
         return out
 
@@ -260,8 +269,10 @@ class Fusion:
         """Give a deictic command its target from a point near in time; False while waiting."""
         window = self.config.deictic_window_s
         near = [p for p in self._points if abs(p.t - candidate.t) <= window]
+        if t < candidate.t + IGNORED_POINT_WAIT_S:
+            near = [p for p in near if not p.weak]
         if near:
-            point = min(near, key=lambda p: abs(p.t - candidate.t))
+            point = min(near, key=lambda p: (p.weak, abs(p.t - candidate.t)))
             candidate.data["target_m"] = point.data["target_m"]
             candidate.label = f"{candidate.label} + {point.label}"
             candidate.deictic = False

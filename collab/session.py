@@ -240,6 +240,8 @@ class Session:
                     t, tick, f"event {event.name} dropped: the mode changed before it this tick"
                 )  # the behaviour it reports on is gone (a new contact began another reflex)
             elif event.name == "taken":
+                what = ", ".join(f"{k}={v}" for k, v in event.data.items())
+                self.logger.log_text(t, tick, f"taken: the hand's contact at the tool [{what}]")
                 taken = ContactlessCommand(name="taken", felt=True)
                 self._contactless(taken, percepts, tick, event.source)
             else:

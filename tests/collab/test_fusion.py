@@ -65,6 +65,38 @@ def test_a_point_that_is_no_command_is_still_the_target_of_put_it_there() -> Non
     assert place.inputs == ('voice "put it there" at 2.00 s', "gesture point at 1.00 s")
 
 
+def test_a_point_that_was_no_command_yields_to_a_later_one() -> None:
+    """1.3 s before the speech (a hand held low read as pointing): not the target when the
+    person points 0.9 s after the speech; the target when nothing else comes within 1 s."""
+    fusion = Fusion()
+    fusion.pointed(point(0.0))
+    fusion.voice(said("put_there", "put it there", 1.3))
+    late = GestureEvent(gesture="point", t=2.2, confidence=0.9, params={"target_m": (0.4, 0.3, 0)})
+    commands = run(fusion, 2.1)
+    fusion.gesture(late)
+    for i in range(211, 401):
+        commands += fusion.update(i * 0.01)
+    [place] = [c for c in commands if c.name == "place"]
+    assert place.data["target_m"] == (0.4, 0.3, 0)
+    fusion = Fusion()
+    fusion.pointed(point(0.0))
+    fusion.voice(said("put_there", "put it there", 1.3))
+    [place] = [c for c in run(fusion, 4.0) if c.name == "place"]
+    assert place.data["target_m"] == TARGET and place.t >= 2.3  # [s] the speech + 1 s
+
+
+def test_a_point_up_to_the_window_before_the_speech_binds_though_the_speech_comes_late() -> None:
+    """The recognizer's event comes 0.2 s after the end of speech: a point 1.9 s before it is
+    still kept (it had been forgotten 2 s after it happened)."""
+    fusion = Fusion()
+    fusion.gesture(point(1.0))
+    commands = run(fusion, 3.1)
+    fusion.voice(said("put_there", "put it there", 2.9))
+    for i in range(311, 501):
+        commands += fusion.update(i * 0.01)
+    assert [c.name for c in commands] == ["point", "place"]
+
+
 def test_a_deictic_command_without_pointing_is_dropped_and_says_why() -> None:
     fusion = Fusion()
     fusion.voice(said("go_there", "go there", 1.0))
