@@ -89,6 +89,14 @@ class TaskConfig:
         _check(self.tolerance_m > 0, "task tolerance_m must be > 0 [m]")
         n = len(self.waypoints)
         _check(n >= 2, f"task has {n} waypoint(s): it needs at least two (it goes round them)")
+        for a, b in zip(self.waypoints, self.waypoints[1:] + self.waypoints[:1], strict=True):
+            apart = math.dist(a.position_m, b.position_m)
+            _check(
+                apart > self.tolerance_m,
+                f"task waypoints {a.name} and {b.name}, one after the other, are {apart:.3f} m "
+                f"apart, within tolerance_m = {self.tolerance_m:g} m: the tool would reach both "
+                "at once; move them apart",
+            )
 
 
 @dataclass(frozen=True, kw_only=True)

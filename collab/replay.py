@@ -93,16 +93,16 @@ def _replay(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():  # printed below, once, as the command line's own
         warnings.simplefilter("ignore", RecordingWarning)
         recording = Recording.open(args.directory)
-    for warning in recording.warnings:
-        print(f"collab: warning: {warning}", file=sys.stderr)  # each names its file
     config = replay_config(recording)
-    full = [f for f in config.faults if f.sensor == "logger"]
-    if full:  # the recording's own recorder was dropped then (every logger fails at once)
+    full = [f for f in config.faults if f.sensor == "logger" and f.at_s < config.duration_s]
+    if full and not recording.complete:  # the fault dropped the recorder (and every logger)
         raise CollabError(
             f"{args.directory}: its scenario scripts a logger fault at {full[0].at_s:g} s, which "
             "dropped the recorder: the recording is incomplete, and a replay's recorder would be "
             "dropped at the same time, leaving nothing to compare; it cannot be replayed"
         )
+    for warning in recording.warnings:
+        print(f"collab: warning: {warning}", file=sys.stderr)  # each names its file
     with tempfile.TemporaryDirectory(prefix="collab-replay-") as scratch:
         if args.record is None:  # the replay's own timeline, to compare
             args = argparse.Namespace(**{**vars(args), "record": Path(scratch) / "replay"})
@@ -132,7 +132,8 @@ def _replay(args: argparse.Namespace) -> int:
             f"replay of {args.directory}",
             summary.to_json_dict(),
         )
-        replayed = load_timeline(args.record / "timeline.csv")
+        written = args.record / "timeline.csv"  # only once there is an entry to write
+        replayed = load_timeline(written) if written.exists() else ()
     if received:
         print(f"collab: stopped by {received[0].name}: no comparison", file=sys.stderr)
         return exit_code(received)

@@ -136,3 +136,18 @@ def test_a_run_whose_loggers_a_full_disk_dropped_says_its_outputs_are_incomplete
     assert "RerunLogger dropped" in fault["cause"] and "SessionRecorder dropped" in fault["cause"]
     assert main(["replay", str(record), "--quiet"]) == 2
     assert "scripts a logger fault at 1 s, which dropped the recorder" in capsys.readouterr().err
+
+
+def test_a_logger_fault_scripted_after_the_run_ended_does_not_stop_its_replay(
+    tmp_path: Path,
+) -> None:
+    from collab.cli import main
+
+    scenario = tmp_path / "late.toml"
+    scenario.write_text(
+        '[[faults]]\nsensor = "logger"\nkind = "full"\nat_s = 5.0\nduration_s = 0.5\n',
+        encoding="utf-8",
+    )
+    record = tmp_path / "rec"
+    assert main(["run", str(scenario), "--duration", "1", "--record", str(record), "--quiet"]) == 0
+    assert main(["replay", str(record), "--quiet"]) == 0
