@@ -35,6 +35,7 @@ import numpy as np
 
 from behaviours.approach import TOOL_DOWN, approach_velocity, hold_orientation
 from behaviours.command import TaskCommand
+from behaviours.gripper import Gripper
 from behaviours.percepts import Percepts
 
 FloatArray = np.ndarray
@@ -121,19 +122,25 @@ class Contactless:
         *,
         config: ContactlessConfig | None = None,
         posture: FloatArray | None = None,  # [rad] null-space posture
+        gripper: Gripper | None = None,  # shared with the task (None: one holding an object)
     ) -> None:
         self.config = config or ContactlessConfig()
+        self.gripper = gripper if gripper is not None else Gripper()
         self.posture = None if posture is None else np.array(posture, dtype=float)
         self.state = State.IDLE
         self.goal_m: FloatArray | None = None  # [m] where the tool is heading, in W
         self.events: list[str] = []  # what happened since the caller last emptied it
-        self.holding = True  # the robot holds an object (to hand over or put down)
         self._home = np.array(self.config.ready_m, dtype=float)
         self._since = 0.0
         self._after_release = State.RETRACTING
         self._place_stage = 0
         self._arrived = False
         self._hand_down = False  # handing over: the hand is below the workspace
+
+    @property
+    def holding(self) -> bool:
+        """The robot holds an object (to hand over or put down)."""
+        return self.gripper.holding
 
     @property
     def handing_over(self) -> bool:
@@ -268,7 +275,7 @@ class Contactless:
         self.events.append(f"{say or state.value}{where}")
 
     def _release(self, t: float, *, then: State) -> None:
-        self.holding = False
+        self.gripper.holding = False
         self.state, self._since, self._after_release = State.RELEASING, t, then
         self.events.append("released the object")
 

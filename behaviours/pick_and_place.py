@@ -10,6 +10,7 @@ import numpy as np
 
 from behaviours.approach import TOOL_DOWN, approach_velocity, hold_orientation
 from behaviours.command import TaskCommand
+from behaviours.gripper import GRIPS, Gripper
 
 FloatArray = np.ndarray
 
@@ -21,6 +22,11 @@ class Waypoint:
     name: str
     position_m: tuple[float, float, float]  # [m] tool position in W
     dwell_s: float = 0.0  # [s] time to stay once reached (a grasp, a release)
+    grip: str = ""  # "close" (a grasp) or "open" (a release) at the end of the dwell; "": none
+
+    def __post_init__(self) -> None:
+        if self.grip not in ("", *GRIPS):
+            raise ValueError(f"waypoint {self.name}: grip {self.grip!r}: valid: {GRIPS} or ''")
 
 
 class Phase(enum.Enum):
@@ -34,7 +40,9 @@ class PickAndPlace:
     The tool velocity is a proportional law saturated at the cruise speed,
     v = e min(k, speed / |e|) with k = speed / slow_radius, so the tool cruises at `speed` and
     slows down within `slow_radius` of a waypoint; the orientation is held by w = k_R log(R_d R^T).
-    One cycle is counted each time the last waypoint's dwell ends.
+    One cycle is counted each time the last waypoint's dwell ends. The gripper closes or opens
+    as a waypoint's `grip` says when its dwell ends; with no waypoint that grips, the task says
+    nothing of the gripper (it holds an object throughout), else it starts empty.
     """
 
     def __init__(
@@ -46,6 +54,7 @@ class PickAndPlace:
         tolerance_m: float = 0.005,  # [m] a waypoint counts as reached within this
         orientation_gain: float = 2.0,  # [1/s]
         orientation: FloatArray = TOOL_DOWN,
+        gripper: Gripper | None = None,  # shared with the contactless behaviour
     ) -> None:
         if not waypoints:
             raise ValueError("a pick-and-place task needs at least one waypoint")
@@ -60,6 +69,8 @@ class PickAndPlace:
         self.cycles = 0
         self._dwell_until = 0.0
         self.events: list[str] = []  # what happened since the caller last emptied it
+        grips = any(w.grip for w in waypoints)
+        self.gripper = gripper if gripper is not None else Gripper(holding=not grips)
 
     @property
     def goal(self) -> Waypoint:
@@ -83,6 +94,8 @@ class PickAndPlace:
             self._dwell_until = t + self.goal.dwell_s
             self.events.append(f"reached {self.goal.name}")
         if self.phase is Phase.DWELLING and t >= self._dwell_until:
+            if self.goal.grip:
+                self.gripper.holding = self.goal.grip == "close"
             self.index = (self.index + 1) % len(self.waypoints)
             self.phase = Phase.MOVING
             if self.index == 0:

@@ -56,19 +56,24 @@ class WaypointConfig:
     name: str
     position_m: tuple[float, ...]  # [m] tool position in W (robot base, z up)
     dwell_s: float = 0.0  # [s]
+    grip: str = ""  # "close": the object is grasped here, "open": let go here (after the dwell)
 
     def __post_init__(self) -> None:
         _check(len(self.position_m) == 3, f"waypoint {self.name}: position_m needs 3 numbers [m]")
         _check(self.dwell_s >= 0, f"waypoint {self.name}: dwell_s must be >= 0 [s]")
+        _check(
+            self.grip in ("", "close", "open"),
+            f"waypoint {self.name}: grip {self.grip!r}: valid: 'close', 'open' or '' (none)",
+        )
 
 
 def _default_waypoints() -> tuple[WaypointConfig, ...]:
     return (
         WaypointConfig(name="above_pick", position_m=(0.5, -0.35, 0.35)),
-        WaypointConfig(name="pick", position_m=(0.5, -0.35, 0.15), dwell_s=0.4),
+        WaypointConfig(name="pick", position_m=(0.5, -0.35, 0.15), dwell_s=0.4, grip="close"),
         WaypointConfig(name="above_pick", position_m=(0.5, -0.35, 0.35)),
         WaypointConfig(name="above_place", position_m=(0.5, 0.35, 0.35)),
-        WaypointConfig(name="place", position_m=(0.5, 0.35, 0.15), dwell_s=0.4),
+        WaypointConfig(name="place", position_m=(0.5, 0.35, 0.15), dwell_s=0.4, grip="open"),
         WaypointConfig(name="above_place", position_m=(0.5, 0.35, 0.35)),
     )
 

@@ -619,6 +619,7 @@ def build_simulated_session(
                 name=w.name,
                 position_m=(w.position_m[0], w.position_m[1], w.position_m[2]),
                 dwell_s=w.dwell_s,
+                grip=w.grip,
             )
             for w in config.task.waypoints
         ),
@@ -635,7 +636,9 @@ def build_simulated_session(
             wait_for_blocked_goal=config.avoidance.method != "none",
         ),
         Mode.CONTACTLESS: Contactless(
-            config=config.contactless, posture=np.radians(np.array(posture_deg))
+            config=config.contactless,
+            posture=np.radians(np.array(posture_deg)),
+            gripper=task.gripper,
         ),
         Mode.PHYSICAL: HandGuiding(posture=np.radians(np.array(posture_deg))),
         Mode.REFLEX: Reflex(robot=robot),

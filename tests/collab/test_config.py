@@ -54,6 +54,9 @@ def test_waypoints_are_read_as_a_list_of_tables(tmp_path: Path) -> None:
     path.write_text(a)  # one waypoint had counted a cycle every tick
     with pytest.raises(CollabError, match=r"task has 1 waypoint\(s\): it needs at least two"):
         load_session_config(str(path))
+    path.write_text(a + 'grip = "shut"\n')
+    with pytest.raises(CollabError, match=r"waypoint a: grip 'shut': valid: 'close', 'open'"):
+        load_session_config(str(path))
     path.write_text(a + a.replace('"a"', '"b"'))  # two at one place: a cycle every 2 ticks
     with pytest.raises(
         CollabError, match=r"task waypoints a and b, one after the other, are 0.000"
