@@ -119,15 +119,7 @@ class UtteranceRecognizer(ABC):
             self.words_end_s = None
             decision = self.finish()
             if utterance is not None:  # else the endpointer dropped it as too short
-                event = VoiceEvent(
-                    intent=decision.intent,
-                    text=decision.text,
-                    confidence=decision.confidence,
-                    t_start=utterance.t_start,
-                    t_end=utterance.t_end,
-                    t_event=utterance.t_cut,
-                )
-                out.append(event)
+                out.append(_event(decision, utterance.t_start, utterance.t_end, utterance.t_cut))
                 # listened to in the next steps, so that this decision is not held up by it
                 if self.heard_after and decision.intent not in self.heard_after:
                     starts = _pass_starts(utterance, self.words_end_s)
@@ -149,16 +141,8 @@ class UtteranceRecognizer(ABC):
         if decision.intent not in self.heard_after:
             return []
         self._after = None
-        return [
-            VoiceEvent(
-                intent=decision.intent,
-                text=decision.text,
-                confidence=decision.confidence,
-                t_start=next(t for t in utterance.voiced_t if t >= start),
-                t_end=utterance.t_end,
-                t_event=utterance.t_cut if now is None else now,
-            )
-        ]
+        t_start = next(t for t in utterance.voiced_t if t >= start)
+        return [_event(decision, t_start, utterance.t_end, utterance.t_cut if now is None else now)]
 
     def decide_again(self, samples: np.ndarray) -> Decision:
         """`decide` on audio already heard: a backend that adapts to what it hears (its
@@ -176,6 +160,17 @@ class UtteranceRecognizer(ABC):
     @abstractmethod
     def finish(self) -> Decision:
         """The utterance is over: the decision on it."""
+
+
+def _event(decision: Decision, t_start: float, t_end: float, t_event: float) -> VoiceEvent:
+    return VoiceEvent(
+        intent=decision.intent,
+        text=decision.text,
+        confidence=decision.confidence,
+        t_start=t_start,
+        t_end=t_end,
+        t_event=t_event,
+    )
 
 
 def _pass_starts(utterance: Utterance, words_end_s: float | None) -> list[float]:
