@@ -233,7 +233,7 @@ class Session:
             self._commands.append(
                 {"t": round(command.t, 3), "name": command.name, "inputs": list(command.inputs)}
             )
-        changes = len(self.machine.changes)
+        changes = len(self.machine.changes) if events else 0  # (a copy: only when needed)
         for event in events:
             if event.name in BEHAVIOUR_EVENTS and len(self.machine.changes) > changes:
                 self.logger.log_text(
