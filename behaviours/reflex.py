@@ -10,10 +10,6 @@ from behaviours.percepts import Percepts
 from perception.robot import RobotModel
 
 FloatArray = np.ndarray
-#: [s] the reflex yields at least this long before the distance it would coast counts: at the
-#: onset the arm still moves as the task had it (at 0.6 m/s its coast alone exceeded 5 cm, and
-#: the reflex ended at once, without yielding)
-YIELD_FIRST_S = 0.1
 
 
 class Reflex:
@@ -101,9 +97,7 @@ class Reflex:
         q = percepts.reference.q
         if not self._finished:
             travelled = float(np.linalg.norm(self._points(q) - self._start_points, axis=1).max())
-            remaining = self.distance_m - travelled
-            if percepts.t - self._start_t >= YIELD_FIRST_S:  # before, the coast is the task's
-                remaining -= self._coast_m(q, percepts.reference.dq)
+            remaining = self.distance_m - travelled - self._coast_m(q, percepts.reference.dq)
             if remaining <= 0 or percepts.t - self._start_t >= self.timeout_s:
                 self._finished = True
                 self._finished_t = percepts.t
