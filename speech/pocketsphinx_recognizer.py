@@ -147,6 +147,7 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
             again.add_jsgf_string(_SEARCH, grammar)
             again.activate_search(_SEARCH)
             self._again = (again, np.random.default_rng(c.seed + 1))
+            self.listens_again = True
 
     def begin(self) -> None:
         self._decoder.start_utt()

@@ -84,6 +84,9 @@ class UtteranceRecognizer(ABC):
         self.vocabulary = vocabulary
         self.endpointer = Endpointer(endpointer)
         self.heard_after = tuple(i for i in HEARD_AFTER if i in vocabulary.intents)
+        #: the backend decides audio again without disturbing the utterance it is decoding
+        #: (`decide_again` on a decoder of its own); else no pass is made
+        self.listens_again = False
         #: [s] after `finish`: where the decided words end, from the utterance's first sample
         #: (None: not known, or nothing but silence); a backend that knows sets it
         self.words_end_s: float | None = None
@@ -117,11 +120,13 @@ class UtteranceRecognizer(ABC):
         if self._open and not self.endpointer.in_speech:
             self._open = False
             self.words_end_s = None
+            self._after = None  # a new decision: what the one before left unheard is past
             decision = self.finish()
             if utterance is not None:  # else the endpointer dropped it as too short
                 out.append(_event(decision, utterance.t_start, utterance.t_end, utterance.t_cut))
                 # listened to in the next steps, so that this decision is not held up by it
-                if self.heard_after and decision.intent not in self.heard_after:
+                listen = self.listens_again and self.heard_after
+                if listen and decision.intent not in self.heard_after:
                     starts = _pass_starts(utterance, self.words_end_s)
                     self._after = (utterance, starts) if starts else None
         return out
@@ -174,19 +179,20 @@ def _event(decision: Decision, t_start: float, t_end: float, t_event: float) -> 
 
 
 def _pass_starts(utterance: Utterance, words_end_s: float | None) -> list[float]:
-    """[s] where to listen again in an utterance: where its decided words end, and after each
-    unvoiced gap of AFTER_GAP_S within it; each with AFTER_VOICED_S of voice after it."""
+    """[s] where to listen again in an utterance, in the order to try them: where its decided
+    words end, then after each unvoiced gap of AFTER_GAP_S within it, the latest first (a stop
+    ends what is said, and must come before fusion issues the command decided first); each
+    with AFTER_VOICED_S of voice after it, at most AFTER_PASSES."""
     voiced = utterance.voiced_t
+
+    def heard_after(t: float) -> bool:
+        return sum(1 for v in voiced if v >= t - 1e-9) * CHUNK_S >= AFTER_VOICED_S - 1e-9
+
     gap = AFTER_GAP_S - 1e-9
-    starts = {t for previous, t in itertools.pairwise(voiced) if t - previous - CHUNK_S >= gap}
-    if words_end_s is not None:
-        starts.add(utterance.t0 + words_end_s)
-    kept = [
-        t
-        for t in sorted(starts)
-        if sum(1 for v in voiced if v >= t - 1e-9) * CHUNK_S >= AFTER_VOICED_S - 1e-9
-    ]
-    return kept[:AFTER_PASSES]
+    gaps = [t for previous, t in itertools.pairwise(voiced) if t - previous - CHUNK_S >= gap]
+    first = [] if words_end_s is None else [utterance.t0 + words_end_s]
+    starts = [t for t in first + gaps[::-1] if heard_after(t)]
+    return list(dict.fromkeys(starts))[:AFTER_PASSES]
 
 
 def make_recognizer(

@@ -140,7 +140,9 @@ def test_only_a_stop_is_listened_for_after_a_command() -> None:
 
 def test_a_vocabulary_without_stop_listens_for_nothing_after_a_command() -> None:
     vocabulary = vocabulary_from_dict({"intents": {"go": ["go"], "halt": ["halt"]}})
-    assert PocketsphinxRecognizer(vocabulary).heard_after == ()
+    recognizer = PocketsphinxRecognizer(vocabulary)
+    assert recognizer.heard_after == () and not recognizer.listens_again
+    assert PocketsphinxRecognizer(load_vocabulary()).listens_again  # a second decoder for it
 
 
 def test_the_garbage_holds_no_command_and_no_homophone(recognizer: PocketsphinxRecognizer) -> None:

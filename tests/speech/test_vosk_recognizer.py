@@ -106,6 +106,7 @@ def test_bad_thresholds_and_backends_are_refused() -> None:
 @pytest.mark.skipif(not os.environ.get(MODEL_ENV), reason=f"{MODEL_ENV} names no vosk model")
 def test_a_model_decodes_a_command_and_rejects_a_stranger() -> None:
     recognizer = VoskRecognizer(load_vocabulary())
+    assert not recognizer.listens_again  # one decoder: no pass after the words
     rng = np.random.default_rng(0)
     for label, expected in (("stop", "stop"), ("bird", None)):
         clip = read_wav(
