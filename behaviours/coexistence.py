@@ -46,6 +46,7 @@ class Coexistence:
     def initialise(self, percepts: Percepts) -> None:
         self.waiting = False
         self._clear_since = None
+        self.task.reenter()
 
     def update(self, percepts: Percepts) -> TaskCommand:
         self._watch_goal(percepts)

@@ -72,6 +72,12 @@ class PickAndPlace:
         grips = any(w.grip for w in waypoints)
         self.gripper = gripper if gripper is not None else Gripper(holding=not grips)
 
+    def reenter(self) -> None:
+        """The task resumes after another behaviour moved the tool: a dwell under way is over,
+        and the waypoint must be reached again (its grip happens there, not where the tool is:
+        a grasp left at the pick had closed the gripper at the ready pose)."""
+        self.phase = Phase.MOVING
+
     @property
     def goal(self) -> Waypoint:
         return self.waypoints[self.index]

@@ -97,10 +97,10 @@ class TaskConfig:
         for a, b in zip(self.waypoints, self.waypoints[1:] + self.waypoints[:1], strict=True):
             apart = math.dist(a.position_m, b.position_m)
             _check(
-                apart > self.tolerance_m,
+                apart > 2.0 * self.tolerance_m,
                 f"task waypoints {a.name} and {b.name}, one after the other, are {apart:.3f} m "
-                f"apart, within tolerance_m = {self.tolerance_m:g} m: the tool would reach both "
-                "at once; move them apart",
+                f"apart, within twice tolerance_m = {self.tolerance_m:g} m: the tool would reach "
+                "both at once; move them apart",
             )
 
 

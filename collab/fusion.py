@@ -269,13 +269,14 @@ class Fusion:
         """Give a deictic command its target from a point near in time; False while waiting."""
         window = self.config.deictic_window_s
         near = [p for p in self._points if abs(p.t - candidate.t) <= window]
-        if t < candidate.t + IGNORED_POINT_WAIT_S:
+        if t < candidate.t + min(IGNORED_POINT_WAIT_S, window):
             near = [p for p in near if not p.weak]
         if near:
             point = min(near, key=lambda p: (p.weak, abs(p.t - candidate.t)))
             candidate.data["target_m"] = point.data["target_m"]
             candidate.label = f"{candidate.label} + {point.label}"
             candidate.deictic = False
+            self._points.remove(point)  # one point, one place
             if point in self._pending:  # the point is absorbed into the deictic command
                 self._pending.remove(point)
             self.notes.append(f"fusion: {candidate.label} -> {candidate.name} at the point")

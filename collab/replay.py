@@ -94,7 +94,8 @@ def _replay(args: argparse.Namespace) -> int:
         warnings.simplefilter("ignore", RecordingWarning)
         recording = Recording.open(args.directory)
     config = replay_config(recording)
-    full = [f for f in config.faults if f.sensor == "logger" and f.at_s < config.duration_s]
+    ran_s = float(recording.config.get("duration_s", config.duration_s))  # (config: as recorded)
+    full = [f for f in config.faults if f.sensor == "logger" and f.at_s < ran_s]
     if full and not recording.complete:  # the fault dropped the recorder (and every logger)
         raise CollabError(
             f"{args.directory}: its scenario scripts a logger fault at {full[0].at_s:g} s, which "

@@ -69,3 +69,21 @@ def test_a_task_that_says_nothing_of_the_gripper_holds_an_object_throughout() ->
 def test_a_grip_other_than_close_or_open_is_refused() -> None:
     with pytest.raises(ValueError, match="grip 'shut'"):
         Waypoint(name="a", position_m=PICK, grip="shut")
+
+
+def test_a_grasp_left_for_another_mode_happens_at_the_pick_not_where_the_tool_is() -> None:
+    """Collaboration began during the dwell at the pick: back in coexistence, the task goes to
+    the pick again, and grasps there."""
+    task = PickAndPlace(
+        waypoints=(
+            Waypoint(name="pick", position_m=PICK, dwell_s=0.4, grip="close"),
+            Waypoint(name="place", position_m=PLACE, dwell_s=0.4, grip="open"),
+        )
+    )
+    task.update(0.0, at(PICK))  # dwelling at the pick, then the mode changed
+    task.reenter()
+    task.update(8.0, at((0.45, 0.0, 0.4)))  # back, the tool at the ready pose
+    assert not task.gripper.holding and task.goal.name == "pick"
+    task.update(9.0, at(PICK))
+    task.update(9.5, at(PICK))
+    assert task.gripper.holding

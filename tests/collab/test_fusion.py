@@ -97,6 +97,22 @@ def test_a_point_up_to_the_window_before_the_speech_binds_though_the_speech_come
     assert [c.name for c in commands] == ["point", "place"]
 
 
+def test_a_point_binds_one_deictic_command_only() -> None:
+    """ "put it there" and, 1.7 s later, "go there": the point went to the first."""
+    fusion = Fusion()
+    fusion.gesture(point(1.0))
+    fusion.voice(said("put_there", "put it there", 1.2))
+    fusion.voice(said("go_there", "go there", 2.9))
+    assert [c.name for c in run(fusion, 6.0)] == ["place"]
+
+
+def test_a_point_that_was_no_command_binds_within_a_short_deictic_window() -> None:
+    fusion = Fusion(FusionConfig(deictic_window_s=0.8))
+    fusion.pointed(point(1.9))
+    fusion.voice(said("put_there", "put it there", 2.0))
+    assert [c.name for c in run(fusion, 4.0)] == ["place"]
+
+
 def test_a_deictic_command_without_pointing_is_dropped_and_says_why() -> None:
     fusion = Fusion()
     fusion.voice(said("go_there", "go there", 1.0))

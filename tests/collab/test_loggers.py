@@ -122,7 +122,7 @@ def test_a_run_whose_loggers_a_full_disk_dropped_says_its_outputs_are_incomplete
 
     scenario = tmp_path / "full.toml"
     scenario.write_text(
-        'duration_s = 2.0\n[[faults]]\nsensor = "logger"\nkind = "full"\nat_s = 1.0\n'
+        'duration_s = 5.0\n[[faults]]\nsensor = "logger"\nkind = "full"\nat_s = 3.7\n'
         "duration_s = 0.5\n",
         encoding="utf-8",
     )
@@ -135,7 +135,8 @@ def test_a_run_whose_loggers_a_full_disk_dropped_says_its_outputs_are_incomplete
     [fault] = json.loads(summary.read_text())["faults"]
     assert "RerunLogger dropped" in fault["cause"] and "SessionRecorder dropped" in fault["cause"]
     assert main(["replay", str(record), "--quiet"]) == 2
-    assert "scripts a logger fault at 1 s, which dropped the recorder" in capsys.readouterr().err
+    # (refused though its last recorded input, where a replay would end, came before 3.7 s)
+    assert "scripts a logger fault at 3.7 s, which dropped the recorder" in capsys.readouterr().err
 
 
 def test_a_logger_fault_scripted_after_the_run_ended_does_not_stop_its_replay(
