@@ -185,6 +185,9 @@ class Contactless:
             target = np.array(command.target_m, dtype=float)
             above = target + np.array([0.0, 0.0, cfg.hover_m])
             self._place_stage = 0
+            if name == "place" and not self.holding:
+                self.events.append("place: holding nothing, only going above it")
+                name = "point"
             self._go(State.GOING if name == "point" else State.PLACING, above, percepts.t)
         elif name == "handover":
             if percepts.person is None:

@@ -8,6 +8,7 @@ import pytest
 
 from behaviours.command import JointReference
 from behaviours.contactless import Contactless, ContactlessCommand
+from behaviours.gripper import Gripper
 from behaviours.percepts import Percepts
 from behaviours.pick_and_place import PickAndPlace, Waypoint
 from perception.person import PersonPercept
@@ -87,3 +88,10 @@ def test_a_grasp_left_for_another_mode_happens_at_the_pick_not_where_the_tool_is
     task.update(9.0, at(PICK))
     task.update(9.5, at(PICK))
     assert task.gripper.holding
+
+
+def test_put_it_there_with_nothing_held_only_goes_above_the_place() -> None:
+    contactless = Contactless(gripper=Gripper(holding=False))
+    contactless.command(ContactlessCommand(name="place", target_m=(0.5, 0.2, 0.0)), percepts(PICK))
+    assert contactless.events[0] == "place: holding nothing, only going above it"
+    assert contactless.state.value == "going"
