@@ -147,7 +147,6 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
             again.add_jsgf_string(_SEARCH, grammar)
             again.activate_search(_SEARCH)
             self._again = (again, np.random.default_rng(c.seed + 1))
-            self.listens_again = True
 
     def begin(self) -> None:
         self._decoder.start_utt()
@@ -159,11 +158,15 @@ class PocketsphinxRecognizer(UtteranceRecognizer):
         audio = np.clip(np.round(x), -32768, 32767).astype("<i2").tobytes()
         self._decoder.process_raw(audio, no_search=False, full_utt=False)
 
+    @property
+    def listens_again(self) -> bool:
+        return self._again is not None
+
     def decide_again(self, samples: np.ndarray) -> Decision:
         """The decision by the second decoder, from the first one's cepstral mean: the first
         one's state stays as it was."""
         if self._again is None:
-            return self.decide(samples)
+            return super().decide_again(samples)
         first = self._decoder, self._rng
         self._again[0].set_cmn(self._decoder.get_cmn())
         self._decoder, self._rng = self._again

@@ -84,9 +84,6 @@ class UtteranceRecognizer(ABC):
         self.vocabulary = vocabulary
         self.endpointer = Endpointer(endpointer)
         self.heard_after = tuple(i for i in HEARD_AFTER if i in vocabulary.intents)
-        #: the backend decides audio again without disturbing the utterance it is decoding
-        #: (`decide_again` on a decoder of its own); else no pass is made
-        self.listens_again = False
         #: [s] after `finish`: where the decided words end, from the utterance's first sample
         #: (None: not known, or nothing but silence); a backend that knows sets it
         self.words_end_s: float | None = None
@@ -149,10 +146,16 @@ class UtteranceRecognizer(ABC):
         t_start = next(t for t in utterance.voiced_t if t >= start)
         return [_event(decision, t_start, utterance.t_end, utterance.t_cut if now is None else now)]
 
+    @property
+    def listens_again(self) -> bool:
+        """The backend decides audio again (`decide_again`) without disturbing the utterance
+        it is decoding, on a decoder of its own; else no pass is made."""
+        return False
+
     def decide_again(self, samples: np.ndarray) -> Decision:
-        """`decide` on audio already heard: a backend that adapts to what it hears (its
-        cepstral mean, say) keeps its state as if it had not heard it again."""
-        return self.decide(samples)
+        """`decide` on audio already heard, leaving the state of the utterance being decoded
+        (its cepstral mean, say) as it was; only a backend that `listens_again` has it."""
+        raise NotImplementedError(f"{type(self).__name__} does not listen again")
 
     @abstractmethod
     def begin(self) -> None:
